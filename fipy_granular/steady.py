@@ -1,0 +1,277 @@
+"""Steady filling of a 2-D silo (section "Segregation in the filling of a silo").
+
+The surface rises uniformly at ``w = J / L``; with ``R(0) = 0`` the rolling
+phase is ``R = w x / v`` exactly.  With ``f = R_1 / R`` the steady balance
+``Gamma_a = -w phi_a`` (eqs. phi, dot_R) gives, at each x, the slope theta
+and the static composition phi_1 as functions of f, and
+``x df/dx = phi_1 - f`` (from ``v dR_1/dx = w phi_1``).
+
+We integrate the logit ``y = ln(f / (1 - f))`` in ``s = ln x`` from the pour
+point ``f(L) = J_1 / J``: writing ``phi_1 = f (1 + (1 - f) r)``,
+
+    dy/ds = r = [x_1 - x_2 e + gamma psi_12 e / S + (v/x)(1 - e) / S] / D,
+    D = x_1 f + x_2 (1 - f) e + v/x,   S = f + (1 - f) e,   e = exp(-lambda f),
+
+which has no cancellation as f -> 0 or 1 (so the power law of eq. fit is
+resolved down to x = 1e-30 L).  Without percolation this is MODEL.md's
+``phi_1 = f (x_1 + v/x + gamma psi_12 (1-f)) / (x_1 f + x_2 (1-f) + v/x)``;
+dropping the ``v/x`` terms gives the paper's leading order (eqs. theta, phii).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.special import expit
+
+from .mixture import Mixture, ParameterError, check_fraction, _check_positive
+
+__all__ = ["SteadyProfile", "steady_fill", "power_law_exponent", "fit_power_law",
+           "local_exponent", "minimal_model_profile"]
+
+
+@dataclass
+class SteadyProfile:
+    """A steady filling profile; arrays along ascending x (theta in radians)."""
+
+    x: np.ndarray
+    R: np.ndarray
+    R1: np.ndarray
+    R2: np.ndarray
+    theta: np.ndarray
+    phi1: np.ndarray
+    phi2: np.ndarray
+    f: np.ndarray
+    length: float
+    feed_fraction: float
+    w: float
+    exact: bool
+    eta: float
+    mixture: Mixture = field(repr=False)
+
+    def to_dict(self):
+        """Plain lists and numbers, for JSON."""
+        out = {k: getattr(self, k).tolist() for k in
+               ("x", "R", "R1", "R2", "theta", "phi1", "phi2")}
+        out.update(length=self.length, feed_fraction=self.feed_fraction, w=self.w,
+                   exact=self.exact, eta=self.eta)
+        return out
+
+
+# ---------------------------------------------------------------- local balance
+def _balance_canonical(mix, f, fc, u, tol=1e-14, maxiter=200):
+    """Solve the steady balance at each point for a canonical mixture.
+
+    Parameters: ``f`` and ``fc = 1 - f`` (both given, for precision near 0
+    and 1), ``u = v / (gamma x)`` (0 for the leading order).  Returns
+    ``(theta, r)`` with ``phi_1 = f (1 + fc r)``.  The generalised angles and
+    ``x_a(theta)`` depend weakly on phi, so a fixed point converges fast.
+    """
+    t11, t22, t12, t21 = mix.angles
+    g, x0, dx, lam = mix.gamma, mix.x0, mix.dx12, mix.lam
+    e = np.exp(-lam * f) if lam else 1.0
+    G = fc * e
+    S = f + G
+    r = 0.0
+    for _ in range(maxiter):
+        p = f * (1.0 + fc * r)
+        q = fc * (1.0 - f * r)
+        th1 = t11 + (t12 - t11) * q
+        th2 = t22 + (t21 - t22) * p
+        theta = (th1 * f + th2 * G - u) / S
+        x1_lin = 0.5 * g * (theta - t11) + x0
+        x1 = np.maximum(x1_lin, 0.0)
+        x2 = np.maximum(x1_lin - dx, 0.0)
+        D = x1 * f + x2 * G + g * u
+        r_new = (x1 - x2 * e + g * (th1 - th2) * e / S + g * u * (1.0 - e) / S) / D
+        if np.all(np.abs(r_new - r) <= tol * (1.0 + np.abs(r_new))):
+            return theta, r_new
+        r = r_new
+    raise RuntimeError("steady balance did not converge (canonical fixed point)")
+
+
+def _balance_general(mix, f, fc, u, tol=1e-13, maxiter=60):
+    """Solve the steady balance for any collision functions by Newton's method.
+
+    Unknowns theta and r (``phi_1 = f (1 + fc r)``); equations: the sum
+    ``E_1 f + E_2 (1-f) e = -v/x`` (eq. w=) and the species-1 balance
+    ``M_11 f + M_12 (1-f) e = -(v/x) phi_1``, both divided by gamma.
+    """
+    f = np.atleast_1d(np.asarray(f, dtype=float))
+    fc = np.atleast_1d(np.asarray(fc, dtype=float))
+    u = np.broadcast_to(np.asarray(u, dtype=float), f.shape)
+    g = mix.gamma
+    e = np.exp(-mix.lam * f)
+    G = fc * e
+    t11, t22, _, _ = mix.angles
+
+    def residual(theta, r):
+        p = f * (1.0 + fc * r)
+        q = fc * (1.0 - f * r)
+        c = mix.collision(theta)
+        E1 = c["d1"] * p + (c["x1"] - c["z1"]) * q
+        E2 = c["d2"] * q + (c["x2"] - c["z2"]) * p
+        M11 = c["d1"] * p - c["z1"] * q
+        M12 = c["x2"] * p
+        return (E1 * f + E2 * G) / g + u, (M11 * f + M12 * G) / g + u * p
+
+    theta = np.full(f.shape, 0.5 * (t11 + t22))
+    r = np.zeros(f.shape)
+    h = 1e-7
+    for _ in range(maxiter):
+        F1, F2 = residual(theta, r)
+        a1, a2 = residual(theta + h, r)
+        b1, b2 = residual(theta, r + h)
+        J11, J21 = (a1 - F1) / h, (a2 - F2) / h
+        J12, J22 = (b1 - F1) / h, (b2 - F2) / h
+        det = J11 * J22 - J12 * J21
+        dth = (F1 * J22 - F2 * J12) / det
+        dr = (J11 * F2 - J21 * F1) / det
+        theta, r = theta - dth, r - dr
+        if np.all(np.abs(dth) < tol) and np.all(np.abs(dr) <= tol * (1.0 + np.abs(r))):
+            return theta, r
+    raise RuntimeError("steady balance did not converge (general Newton)")
+
+
+def _balance(mix, f, fc, u):
+    if mix.kind == "canonical":
+        return _balance_canonical(mix, f, fc, u)
+    return _balance_general(mix, f, fc, u)
+
+
+# ---------------------------------------------------------------- the profile
+def _check_x(x, length):
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1 or x.size < 1:
+        raise ParameterError(f"x: must be a 1-D array of positions (got shape {x.shape})")
+    if not np.all(np.isfinite(x)) or np.any(x <= 0) or np.any(x > length * (1 + 1e-12)):
+        bad = x[~(np.isfinite(x) & (x > 0) & (x <= length * (1 + 1e-12)))][0]
+        raise ParameterError(f"x = {bad!r}: positions must lie in (0, length]")
+    if np.any(np.diff(x) <= 0):
+        raise ParameterError("x: positions must be strictly ascending")
+    return x
+
+
+def steady_fill(mixture, length, feed_fraction, x=None, exact=True, flux=1.0, points=1000):
+    """The steady filling of a silo of width ``length`` (section "Segregation ...").
+
+    Parameters
+    ----------
+    mixture : Mixture
+    length : float
+        Silo width L (same length unit as ``v / gamma``).
+    feed_fraction : float
+        ``J_1 / (J_1 + J_2)``, in [0, 1].
+    x : array_like, optional
+        Ascending positions in (0, L]; default ``points`` equal steps up to L.
+    exact : bool
+        Keep the ``v/x`` terms (MODEL.md); ``False`` gives the paper's
+        leading order (eqs. theta, phii), which depends on x/L only.
+    flux : float
+        Total influx ``J = J_1 + J_2`` (sets ``w = J / L`` and the scale of R).
+
+    Returns
+    -------
+    SteadyProfile
+    """
+    if not isinstance(mixture, Mixture):
+        raise ParameterError(f"mixture = {mixture!r}: must be a fipy_granular.Mixture")
+    length = _check_positive("length", length)
+    f0 = check_fraction("feed_fraction", feed_fraction)
+    flux = _check_positive("flux", flux)
+    if x is None:
+        points = int(points)
+        if points < 1:
+            raise ParameterError(f"points = {points!r}: must be >= 1")
+        x = length * np.arange(1, points + 1) / points
+    x = _check_x(x, length)
+    g, v = mixture.gamma, mixture.v
+    w = flux / length
+    u_of = (lambda xx: v / (g * xx)) if exact else (lambda xx: 0.0 * xx)
+    s = np.log(x)
+
+    if 0.0 < f0 < 1.0:
+        y0 = math.log(f0) - math.log1p(-f0)
+
+        def rhs(si, y):
+            fi = expit(y[0])
+            _, r = _balance(mixture, fi, expit(-y[0]), u_of(math.exp(si)))
+            return [float(np.asarray(r).ravel()[0])]
+
+        s_end = min(s[0], math.log(length))
+        if s_end < math.log(length):
+            sol = solve_ivp(rhs, (math.log(length), s_end), [y0], method="DOP853",
+                            rtol=1e-12, atol=1e-12, dense_output=True)
+            if not sol.success:
+                raise RuntimeError(f"steady profile integration failed: {sol.message}")
+            y = sol.sol(np.minimum(s, math.log(length)))[0]
+        else:
+            y = np.full(s.shape, y0)
+        f, fc = expit(y), expit(-y)
+    else:
+        f = np.full(x.shape, f0)
+        fc = 1.0 - f
+    theta, r = _balance(mixture, f, fc, u_of(x))
+    theta = np.broadcast_to(theta, x.shape).astype(float)
+    r = np.broadcast_to(r, x.shape)
+    R = w * x / v
+    return SteadyProfile(x=x, R=R, R1=f * R, R2=fc * R, theta=theta,
+                         phi1=f * (1.0 + fc * r), phi2=fc * (1.0 - f * r), f=f,
+                         length=length, feed_fraction=f0, w=w, exact=bool(exact),
+                         eta=power_law_exponent(mixture), mixture=mixture)
+
+
+def power_law_exponent(mixture):
+    """Exponent of the power law at the bottom of the slope, ``eta = xi_12 / x_2(theta_22)``.
+
+    For ``xi_12 > 0`` species 1 vanishes at the wall, ``R_1/R ~ A x^eta``
+    (eq. fit).  For ``xi_12 < 0`` species 2 vanishes instead and the value
+    returned is ``xi_12 / x_1(theta_11)`` (negative), the slope of
+    ``ln(R_1/R_2)`` against ``ln x`` there; ``R_2/R ~ x^(-eta)``.
+    """
+    t11, t22, _, _ = mixture.angles
+    # species 1 vanishing: f -> 0, phi_1 -> 0, theta -> theta_22, no screening
+    c = mixture.collision(t22)
+    xi = mixture.gamma * float(mixture.psi12(0.0)) + float(c["x1"] - c["x2"])
+    if xi >= 0.0:
+        return xi / float(c["x2"])
+    # species 2 vanishing: f -> 1, phi_1 -> 1, theta -> theta_11 (no screening term then)
+    c = mixture.collision(t11)
+    lam_e = math.exp(-mixture.lam)
+    xi1 = mixture.gamma * float(mixture.psi12(1.0)) * lam_e + float(c["x1"] - c["x2"] * lam_e)
+    return xi1 / float(c["x1"])
+
+
+def local_exponent(profile):
+    """``d ln phi_1 / d ln x`` along a profile (second-order differences in ln x)."""
+    return np.gradient(np.log(profile.phi1), np.log(profile.x))
+
+
+def fit_power_law(profile, x_max):
+    """Fit ``phi_1 = C x^eta`` over ``x <= x_max`` (eq. fit); returns ``(eta_eff, A)``.
+
+    ``A`` is the prefactor of ``R_1/R ~ A x^eta`` implied by eq. fit,
+    ``A = C / (1 + xi_12 / x_2(theta_22))``.
+    """
+    sel = profile.x <= x_max
+    if sel.sum() < 2:
+        raise ParameterError(f"x_max = {x_max!r}: fewer than two points below it")
+    slope, intercept = np.polyfit(np.log(profile.x[sel]), np.log(profile.phi1[sel]), 1)
+    mix = profile.mixture
+    t22 = mix.angles[1]
+    c = mix.collision(t22)
+    xi = mix.gamma * float(mix.psi12(0.0)) + float(c["x1"] - c["x2"])
+    return float(slope), float(math.exp(intercept) / (1.0 + xi / float(c["x2"])))
+
+
+def minimal_model_profile(x, length, feed_fraction, eta):
+    """Closed-form leading-order profile of the minimal model (MODEL.md).
+
+    ``f = 1 / (1 + ((1 - f_0)/f_0) (x/L)^(-eta))``, ``phi_1 = f (1 + eta (1 - f))``
+    with ``eta = gamma psi_12 / m``.  Returns ``(f, phi1)``.
+    """
+    x = np.asarray(x, dtype=float)
+    f0 = check_fraction("feed_fraction", feed_fraction)
+    f = 1.0 / (1.0 + ((1.0 - f0) / f0) * (x / length) ** (-eta))
+    return f, f * (1.0 + eta * (1.0 - f))
