@@ -5,15 +5,20 @@ granular mixtures III".  The public namespace:
 
 - :class:`Mixture` and :mod:`presets` - the collision matrix and the paper's cases;
 - :func:`steady_fill`, :func:`power_law_exponent` - the steady filling of a silo;
+- :class:`Silo` - time-dependent filling, the deposit in the cross-section;
+- :func:`layers`, :func:`segregation_front` - reading a deposit.
 """
 
 from . import presets
+from .analysis import layers, segregation_front
 from .mixture import Mixture, ParameterError
+from .silo import Silo, SimulationError
 from .steady import (SteadyProfile, fit_power_law, local_exponent, minimal_model_profile,
                      power_law_exponent, steady_fill)
 
 __version__ = "0.1.0"
 
-__all__ = ["Mixture", "ParameterError", "presets", "SteadyProfile", "steady_fill",
+__all__ = ["Mixture", "ParameterError", "presets", "Silo", "SimulationError", "layers",
+           "segregation_front", "SteadyProfile", "steady_fill",
            "power_law_exponent", "fit_power_law", "local_exponent", "minimal_model_profile",
            "__version__"]

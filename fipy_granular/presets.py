@@ -162,22 +162,29 @@ def case_d(**overrides):
 def complete_segregation(**overrides):
     """Complete segregation (Fig. perco a): small rough (1), large smooth (2), percolation.
 
-    Large size difference: ``theta21 < theta22 < theta11 < theta12`` as in
-    case C, with percolation ``lambda = 4``.
+    Large size difference, ``theta21 < theta22 < theta11 < theta12`` (case C
+    ordering) = 28 < 36 < 42 < 50 degrees, ``x_0 = 0.4 gamma``,
+    ``Delta x_12 = -0.13 gamma`` and strong percolation ``lambda = 30``
+    (large rolling grains interact only where ``R_1 << R / lambda``).  Chosen
+    by a scan of runs (see the notes in README.md): with ``lambda = 12`` the
+    front is about 0.36 L wide, with 30 about 0.17 L.
     """
     return _build("C", dict(theta11=42.0, theta22=36.0, theta12=50.0, theta21=28.0,
-                            x0=0.4, dx12=-0.13, gamma=1.0, v=1.0, lam=4.0),
+                            x0=0.4, dx12=-0.13, gamma=1.0, v=1.0, lam=30.0),
                   overrides, "complete segregation: small rough + large smooth, percolation")
 
 
 def stratification(**overrides):
     """Stratification (Fig. perco b): small smooth (1), large rough (2), percolation.
 
-    Large size difference (MCS ordering): ``theta21 < theta11 < theta22 <
-    theta12``; percolation ``lambda = 4``.
+    ``theta11 < theta22`` (the large grains are the rougher) and a large size
+    difference in the cross angles, ``theta11 < theta21 < theta22 < theta12``
+    = 32 < 36 < 46 < 48 degrees, ``x_0 = 0.4 gamma``, ``Delta x_12 = -0.13
+    gamma``, percolation ``lambda = 12``.  Chosen by a scan of runs: without
+    percolation, or with ``lambda = 4``, the same grains only segregate.
     """
-    return _build("S", dict(theta11=36.0, theta22=42.0, theta12=50.0, theta21=28.0,
-                            x0=0.4, dx12=-0.13, gamma=1.0, v=1.0, lam=4.0),
+    return _build("S", dict(theta11=32.0, theta22=46.0, theta12=48.0, theta21=36.0,
+                            x0=0.4, dx12=-0.13, gamma=1.0, v=1.0, lam=12.0),
                   overrides, "stratification: small smooth + large rough, percolation")
 
 
