@@ -206,7 +206,8 @@ def get(name, **overrides):
     key = str(name).lower().replace("_", "-")
     if key not in PRESETS:
         import difflib
-        close = difflib.get_close_matches(key, PRESETS, n=1)
+        close = ([k for k in PRESETS if k.startswith(key)]
+                 or difflib.get_close_matches(key, PRESETS, n=1, cutoff=0.5))
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ParameterError(f"preset = {name!r}: unknown{hint}; known: {', '.join(PRESETS)}")
     return PRESETS[key][0](**overrides)

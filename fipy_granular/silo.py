@@ -310,8 +310,13 @@ class Silo:
                 self._raise_on(BROKEN, int(np.argmin(np.minimum(self.R1, self.R2))))
         return steps
 
-    def run(self, until, output=None, every=None, progress=None, on_frame=None):
+    def run(self, until, output=None, every=None, progress=None, on_frame=None,
+            chunk_steps=5000):
         """Fill until time ``until``, writing a ParaView series every ``every`` of time.
+
+        Frames fall at whole multiples of ``every`` (and at ``until``), so a
+        run resumed from any saved state takes exactly the steps the
+        uninterrupted run takes.
 
         Parameters
         ----------
@@ -322,7 +327,8 @@ class Silo:
         every : float, optional
             Interval of simulated time between frames (default ``until / 20``).
         progress : callable, optional
-            Called as ``progress(silo)`` after each chunk of steps.
+            Called as ``progress(silo)`` after each chunk of at most
+            ``chunk_steps`` steps; it may raise to stop the run between steps.
         on_frame : callable, optional
             Called as ``on_frame(silo)`` at each frame (after the writers).
 
@@ -334,25 +340,25 @@ class Silo:
         until = _check_finite("until", until)
         if until < self.t:
             raise ParameterError(f"until = {until!r}: before the current time {self.t:g}")
-        every = (until - self.t) / 20 if every is None else _check_positive("every", every)
+        every = until / 20 if every is None else _check_positive("every", every)
         writer = None
         if output is not None:
             from .io.vtk import VTKSeries
             writer = VTKSeries(output)
-            if self.t == 0.0 or not writer.frames:
+            if not writer.frames or self.t == 0.0:
                 writer.write(self)
-        next_frame = self.t + every
+        k = math.floor(self.t / every * (1 + 1e-12)) + 1
         while self.t < until:
-            target = min(next_frame, until)
+            target = min(k * every, until)
             while self.t < target:
-                self.advance(target, max_steps=20000)
+                self.advance(target, max_steps=chunk_steps)
                 if progress is not None:
                     progress(self)
             if writer is not None:
                 writer.write(self)
             if on_frame is not None:
                 on_frame(self)
-            next_frame += every
+            k += 1
         return self
 
 

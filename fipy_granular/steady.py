@@ -60,20 +60,21 @@ class SteadyProfile:
 
 
 # ---------------------------------------------------------------- local balance
-def _balance_canonical(mix, f, fc, u, tol=1e-14, maxiter=200):
+def _balance_canonical(mix, f, fc, u, tol=1e-14, maxiter=200, r0=0.0):
     """Solve the steady balance at each point for a canonical mixture.
 
     Parameters: ``f`` and ``fc = 1 - f`` (both given, for precision near 0
     and 1), ``u = v / (gamma x)`` (0 for the leading order).  Returns
     ``(theta, r)`` with ``phi_1 = f (1 + fc r)``.  The generalised angles and
-    ``x_a(theta)`` depend weakly on phi, so a fixed point converges fast.
+    ``x_a(theta)`` depend weakly on phi, so a fixed point converges fast;
+    ``r0`` is the starting guess (the previous point's r along an integration).
     """
     t11, t22, t12, t21 = mix.angles
     g, x0, dx, lam = mix.gamma, mix.x0, mix.dx12, mix.lam
     e = np.exp(-lam * f) if lam else 1.0
     G = fc * e
     S = f + G
-    r = 0.0
+    r = r0
     for _ in range(maxiter):
         p = f * (1.0 + fc * r)
         q = fc * (1.0 - f * r)
@@ -134,9 +135,9 @@ def _balance_general(mix, f, fc, u, tol=1e-13, maxiter=60):
     raise RuntimeError("steady balance did not converge (general Newton)")
 
 
-def _balance(mix, f, fc, u):
+def _balance(mix, f, fc, u, r0=0.0):
     if mix.kind == "canonical":
-        return _balance_canonical(mix, f, fc, u)
+        return _balance_canonical(mix, f, fc, u, r0=r0)
     return _balance_general(mix, f, fc, u)
 
 
@@ -194,10 +195,13 @@ def steady_fill(mixture, length, feed_fraction, x=None, exact=True, flux=1.0, po
     if 0.0 < f0 < 1.0:
         y0 = math.log(f0) - math.log1p(-f0)
 
+        last = [0.0]  # warm start: successive evaluations are close
+
         def rhs(si, y):
             fi = expit(y[0])
-            _, r = _balance(mixture, fi, expit(-y[0]), u_of(math.exp(si)))
-            return [float(np.asarray(r).ravel()[0])]
+            _, r = _balance(mixture, fi, expit(-y[0]), u_of(math.exp(si)), r0=last[0])
+            last[0] = float(np.asarray(r).ravel()[0])
+            return [last[0]]
 
         s_end = min(s[0], math.log(length))
         if s_end < math.log(length):

@@ -49,9 +49,11 @@ def test_exact_profile_satisfies_the_steady_balance(build):
     G1, G2 = mix.exchange(p.theta, p.phi1, p.R1, p.R2)
     np.testing.assert_allclose(G1, -p.w * p.phi1, rtol=0, atol=1e-13)
     np.testing.assert_allclose(G2, -p.w * p.phi2, rtol=0, atol=1e-13)
-    dR1 = np.gradient(p.R1, p.x, edge_order=2)
-    # second-order differences at dx = 0.0245: error << 1e-6 of w
-    np.testing.assert_allclose(mix.v * dR1[5:-5], p.w * p.phi1[5:-5], rtol=0, atol=1e-6 * p.w)
+    # in integral form, v (R_1(x) - R_1(x_0)) = w int_x0^x phi_1: Simpson on 4001 points
+    from scipy.integrate import cumulative_simpson
+    integral = cumulative_simpson(p.phi1, x=p.x, initial=0.0)
+    np.testing.assert_allclose(mix.v * (p.R1 - p.R1[0]), p.w * integral, rtol=0,
+                               atol=1e-9 * p.w * L)
 
 
 def test_leading_order_equals_eq_phii_with_constant_psi():

@@ -18,7 +18,11 @@ uses an LU solver told to solve always: FiPy's default criterion takes the
 old values as converged when the change is small against their size.
 """
 
+import os
+
 import numpy as np
+
+os.environ.setdefault("FIPY_SOLVERS", "scipy")  # before FiPy is imported
 
 __all__ = ["FipySurface"]
 

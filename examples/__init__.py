@@ -1,0 +1,1 @@
+"""Examples: each script writes its figure and returns its numbers (tests pin them)."""

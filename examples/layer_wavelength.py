@@ -1,0 +1,71 @@
+"""What sets the layer wavelength in the canonical model with percolation.
+
+Stratification preset, empty silo 100 grains wide, equal feed; one knob
+changed at a time from the default (J = 1 v d, surface layer 1 d, lambda =
+12, nx = 200).  The wavelength is the mean distance between successive
+maxima of phi_1 on the vertical line x = L/2 over the upper three quarters of
+the fill.  All lengths are in grain sizes d = v/gamma: the model has no other
+length, so "grain size" enters only through J/(v d), surface_layer/d and L/d.
+
+Experiments (Makse et al., Nature 386, 379 (1997); Phys. Rev. E 58, 3357
+(1998)) find the wavelength growing linearly with the flux.  This model, as
+implemented here, does not: the table shows a weak growth with J and a
+clear one with the surface layer and with lambda (see README.md).
+
+Run:  python examples/layer_wavelength.py  [OUTPUT_DIR]   (about a minute)
+"""
+
+import csv
+import sys
+from pathlib import Path
+
+import fipy_granular as fg
+from examples.fig_perco import fill, stratification_metrics
+
+HERE = Path(__file__).resolve().parent
+
+CASES = [("flux J", "J", [0.5, 1.0, 2.0]),
+         ("surface layer / d", "surface_layer", [0.25, 0.5, 1.0, 2.0]),
+         ("lambda", "lam", [8.0, 12.0, 20.0])]
+
+
+def run(output=HERE / "figures", cases=CASES):
+    output = Path(output)
+    output.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for label, knob, values in cases:
+        for value in values:
+            mix = fg.presets.stratification(**({"lam": value} if knob == "lam" else {}))
+            feed = (value / 2, value / 2) if knob == "J" else (0.5, 0.5)
+            layer = value if knob == "surface_layer" else None
+            lay = stratification_metrics(fill(mix, feed=feed, surface_layer=layer))
+            rows.append(dict(knob=label, value=value, layer_pairs=lay["count"],
+                             wavelength=round(lay["wavelength"], 3), swing=round(lay["swing"], 3)))
+    with open(output / "layer_wavelength.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(cases), figsize=(4 * len(cases), 3.4), sharey=True)
+    for ax, (label, _, values) in zip(axes, cases):
+        pts = [r for r in rows if r["knob"] == label]
+        ax.plot([r["value"] for r in pts], [r["wavelength"] for r in pts], "ko-", label="model")
+        if label == "flux J":
+            ref = pts[1]["wavelength"]
+            ax.plot(values, [ref * v / pts[1]["value"] for v in values], "C1--",
+                    label="linear in flux (experiments)")
+            ax.legend(fontsize=8)
+        ax.set_xlabel(label)
+    axes[0].set_ylabel("layer wavelength / d")
+    fig.suptitle("stratification: layer wavelength at x = L/2", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(output / "layer_wavelength.png", dpi=100)
+    plt.close(fig)
+    return rows
+
+
+if __name__ == "__main__":
+    for row in run(*sys.argv[1:]):
+        print(row)

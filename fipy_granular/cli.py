@@ -1,0 +1,166 @@
+"""The ``fipy-granular`` command: a thin face on the package.
+
+Exit status: 0 done, 1 the run failed (message says why and what to change),
+2 bad input (one line naming the key and value), 130 interrupted (a
+checkpoint was written; ``--resume`` continues).
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, no usage dump
+        raise _BadInput(f"{self.prog}: {message}")
+
+
+class _BadInput(Exception):
+    pass
+
+
+def _parser():
+    p = _Parser(prog="fipy-granular",
+                description="Segregation and stratification of granular mixtures poured into "
+                            "a 2-D silo (canonical model of Boutreux, Makse and de Gennes).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("run", help="run a silo fill (the main job)",
+                       description="Run a silo fill. Without CONFIG: the built-in default, an "
+                                   "equal mixture of small smooth and large rough grains "
+                                   "stratifying in a silo 100 grains wide.")
+    r.add_argument("config", nargs="?", help="TOML config (see `fipy-granular init`)")
+    r.add_argument("--output", "-o", default=None,
+                   help="output directory (default: silo-output, or the --resume directory)")
+    r.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
+    r.add_argument("--resume", metavar="DIR", default=None,
+                   help="continue the run in DIR from its last checkpoint")
+    r.add_argument("--quiet", "-q", action="store_true", help="no progress output")
+
+    i = sub.add_parser("init", help="write an annotated example config")
+    i.add_argument("file", nargs="?", default="silo.toml", help="where (default silo.toml)")
+    i.add_argument("--overwrite", action="store_true", help="replace an existing file")
+
+    sub.add_parser("presets", help="list the mixture presets")
+
+    n = sub.add_parser("info", help="summarise an output directory")
+    n.add_argument("directory")
+
+    s = sub.add_parser("steady", help="steady filling profiles (section 'Segregation in the "
+                                      "filling of a silo')")
+    s.add_argument("--preset", default=None, help="mixture preset (default case-b)")
+    s.add_argument("--config", default=None, help="take the mixture from a TOML config")
+    s.add_argument("--length", type=float, default=100.0, help="silo width L (grain sizes)")
+    s.add_argument("--feed-fraction", type=float, default=0.5, help="J_1 / (J_1 + J_2)")
+    s.add_argument("--leading-order", action="store_true",
+                   help="the paper's leading order (eqs. theta, phii) instead of the exact form")
+    s.add_argument("--points", type=int, default=200, help="number of positions along the slope")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.add_argument("--plot", metavar="FILE.png", default=None, help="draw the profiles")
+    return p
+
+
+def _cmd_run(args):
+    from .config import load
+    from .job import run_job
+    cfg = load(args.config) if args.config else None
+    if args.resume:
+        if args.output and Path(args.output) != Path(args.resume):
+            raise _BadInput(f"--output = {args.output!r}: with --resume the output is the "
+                            "resumed directory")
+        output, resume = args.resume, True
+    else:
+        output, resume = args.output or "silo-output", False
+    from .job import Interrupted
+    try:
+        result = run_job(cfg, output=output, overwrite=args.overwrite, resume=resume,
+                         quiet=args.quiet)
+    except Interrupted as exc:
+        print(f"interrupted by signal {exc.args[0]}: checkpoint written in {output}; continue "
+              f"with `fipy-granular run --resume {output}`", file=sys.stderr)
+        return 130
+    if not args.quiet:
+        mb = result["mass_balance"]
+        print(f"done: {result['steps']} steps in {result['wall_time_s']:.1f} s; mass residual "
+              f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; layers at L/2: "
+              f"{result['layers']['count']}; output in {output}")
+    return 0
+
+
+def _cmd_init(args):
+    from .config import example_toml
+    path = Path(args.file)
+    if path.exists() and not args.overwrite:
+        raise _BadInput(f"file = {str(path)!r}: exists; give --overwrite to replace it")
+    from .io.vtk import atomic_write_text
+    atomic_write_text(path, example_toml())
+    print(f"wrote {path}")
+    return 0
+
+
+def _cmd_presets(_args):
+    from .presets import describe
+    print("\n".join(describe()))
+    return 0
+
+
+def _cmd_info(args):
+    from .job import summarise
+    print("\n".join(summarise(args.directory)))
+    return 0
+
+
+def _cmd_steady(args):
+    from . import presets
+    from .config import _mixture_from, load
+    from .steady import steady_fill
+    if args.preset and args.config:
+        raise _BadInput("--preset and --config: give one of them")
+    if args.config:
+        mix = _mixture_from(load(args.config)["mixture"])
+    else:
+        mix = presets.get(args.preset or "case-b")
+    if args.points < 1:
+        raise _BadInput(f"--points = {args.points}: must be >= 1")
+    length = args.length * mix.grain_size
+    prof = steady_fill(mix, length, args.feed_fraction, exact=not args.leading_order,
+                       points=args.points)
+    if args.plot:
+        from .plotting import steady_figure
+        steady_figure(prof, args.plot)
+        print(f"wrote {args.plot}")
+    if args.json or not args.plot:
+        print(json.dumps(prof.to_dict()))
+    return 0
+
+
+def main(argv=None):
+    """Entry point; returns the exit status."""
+    from .config import ConfigError
+    from .io.checkpoint import CheckpointError
+    from .mixture import ParameterError
+    from .silo import SimulationError
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        args = _parser().parse_args(argv)
+        command = {"run": _cmd_run, "init": _cmd_init, "presets": _cmd_presets,
+                   "info": _cmd_info, "steady": _cmd_steady}[args.command]
+        return command(args)
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    except (_BadInput, ConfigError, ParameterError, CheckpointError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except SimulationError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,227 @@
+"""The user's workflow: commands, configs, bad input, checkpoints and resume."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from fipy_granular import config as config_mod
+from fipy_granular.cli import main
+from fipy_granular.io import load_checkpoint, read_pvd
+
+SMALL = """
+[mixture]
+preset = "stratification"
+[silo]
+length = 30.0
+nx = 60
+[run]
+rise = 6.0
+frames = 5
+"""
+
+
+def cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "fipy_granular", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.fixture
+def small_config(tmp_path):
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+def test_run_writes_everything_a_user_needs(tmp_path, small_config):
+    out = tmp_path / "out"
+    assert main(["run", str(small_config), "--output", str(out), "--quiet"]) == 0
+    for name in ("config.toml", "checkpoint.npz", "deposit.pvd", "surface.pvd", "deposit.png",
+                 "profiles.png", "metrics.json"):
+        assert (out / name).exists(), name
+    m = json.loads((out / "metrics.json").read_text())
+    for sp in m["mass_balance"].values():
+        assert abs(sp["relative_residual"]) < 1e-10
+    assert m["steps"] > 0 and m["wall_time_s"] > 0
+    assert len(read_pvd(out / "deposit.pvd")) == 6
+    # the resolved config reproduces the run
+    again = tmp_path / "again"
+    assert main(["run", str(out / "config.toml"), "--output", str(again), "--quiet"]) == 0
+    m2 = json.loads((again / "metrics.json").read_text())
+    assert m2["config_hash"] == m["config_hash"]
+    assert m2["mass_balance"] == m["mass_balance"] and m2["layers"] == m["layers"]
+
+
+def test_info_init_presets_help(tmp_path, small_config, capsys):
+    out = tmp_path / "out"
+    main(["run", str(small_config), "--output", str(out), "--quiet"])
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "complete" in text and "mass balance" in text
+    assert main(["presets"]) == 0
+    assert "stratification" in capsys.readouterr().out
+    example = tmp_path / "example.toml"
+    assert main(["init", str(example)]) == 0
+    cfg = config_mod.load(example)  # the example is a valid config: the built-in default
+    assert cfg == config_mod.resolve({})
+    assert "# degrees" in example.read_text() or "degrees" in example.read_text()
+    for cmd in ("run", "init", "presets", "info", "steady"):
+        assert main([cmd, "--help"]) == 0
+    assert "usage" in capsys.readouterr().out
+
+
+def test_steady_command_json():
+    res = cli("steady", "--preset", "case-b", "--length", "100", "--feed-fraction", "0.5",
+              "--points", "50", "--json")
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)
+    assert len(data["x"]) == 50 and abs(data["eta"] - 0.150) < 5e-4
+    np.testing.assert_allclose(data["R"], 0.01 * np.array(data["x"]), rtol=1e-14)
+
+
+@pytest.mark.parametrize("body,key", [
+    ("[silo]\nlenght = 30.0\n", "did you mean 'length'"),
+    ("[mixture]\ntheta11 = 95.0\n", "mixture.theta11 = 95.0"),
+    ("[mixture]\npreset = \"strat\"\n", "did you mean 'stratification'"),
+    ("[feed]\nJ1 = -1.0\n", "feed.J1 = -1.0"),
+    ("[silo]\nnx = 2.5\n", "silo.nx = 2.5"),
+    ("[silo]\nheight = 20.0\n", "silo.height = 20.0"),
+    ("[silo]\ngeometry = \"hoper\"\n", "did you mean 'hopper'"),
+    ("[runn]\nrise = 3\n", "did you mean 'run'"),
+    ("not toml [", "not valid TOML"),
+])
+def test_bad_config_gets_one_line_and_status_2(tmp_path, body, key):
+    path = tmp_path / "bad.toml"
+    path.write_text(body)
+    out = tmp_path / "never"
+    res = cli("run", str(path), "--output", str(out))
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0], res.stderr
+    assert "Traceback" not in res.stderr
+    assert not out.exists()
+
+
+def test_bad_command_line(tmp_path):
+    res = cli("run", "--bogus")
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+    res = cli("steady", "--feed-fraction", "1.5")
+    assert res.returncode == 2 and "feed_fraction = 1.5" in res.stderr
+    res = cli("run", str(tmp_path / "missing.toml"))
+    assert res.returncode == 2 and "no such file" in res.stderr
+
+
+def test_existing_output_is_never_overwritten(tmp_path, small_config):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "precious.txt").write_text("keep")
+    assert main(["run", str(small_config), "--output", str(out), "--quiet"]) == 2
+    assert (out / "precious.txt").read_text() == "keep"
+    assert main(["run", str(small_config), "--output", str(out), "--quiet", "--overwrite"]) == 0
+    assert not (out / "precious.txt").exists()
+
+
+def test_checkpoint_of_another_config_or_version_is_refused(tmp_path, small_config):
+    out = tmp_path / "out"
+    assert main(["run", str(small_config), "--output", str(out), "--quiet"]) == 0
+    other = tmp_path / "other.toml"
+    other.write_text(SMALL.replace("rise = 6.0", "rise = 7.0"))
+    res = cli("run", str(other), "--resume", str(out))
+    assert res.returncode == 2 and "different config" in res.stderr
+    # an incompatible version
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    meta.update(version="0.0.1", complete=False)
+    from fipy_granular.io import save_checkpoint
+    save_checkpoint(out / "checkpoint.npz", state, meta)
+    res = cli("run", "--resume", str(out))
+    assert res.returncode == 2 and "not compatible" in res.stderr
+
+
+def test_blow_up_stops_with_advice_and_keeps_a_good_checkpoint(tmp_path):
+    path = tmp_path / "wild.toml"
+    # x0 = 60 gamma: collision rates far above gamma, so gamma dt = 0.1 is too long a step
+    body = SMALL.replace('preset = "stratification"', 'preset = "stratification"\nx0 = 60.0')
+    path.write_text(body)
+    out = tmp_path / "out"
+    res = cli("run", str(path), "--output", str(out), "--quiet")
+    assert res.returncode == 1
+    assert "gamma_dt" in res.stderr and "Traceback" not in res.stderr
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    assert all(np.all(np.isfinite(state[k])) for k in ("h", "R1", "R2"))
+    assert state["R1"].min() >= 0
+
+
+RESUME = """
+[mixture]
+preset = "stratification"
+[silo]
+length = 100.0
+nx = 600
+[run]
+rise = 20.0
+frames = 40
+"""
+
+
+def _frames_done(out):
+    try:
+        return len(load_checkpoint(out / "checkpoint.npz")[1].get("frames", []))
+    except Exception:  # noqa: BLE001 - not written yet or being replaced
+        return -1
+
+
+def test_kill_9_and_resume_give_the_same_deposit(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(RESUME)
+    ref = tmp_path / "ref"
+    assert cli("run", str(cfg), "--output", str(ref), "--quiet").returncode == 0
+    ref_state, _ = load_checkpoint(ref / "checkpoint.npz")
+
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "fipy_granular", "run", str(cfg), "--output", str(out), "--quiet"]
+    kills = 0
+    for target in (3, 12, 25):
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.time() + 120
+        while _frames_done(out) < target and proc.poll() is None and time.time() < deadline:
+            time.sleep(0.01)
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait()
+            kills += 1
+        # after a kill the directory must still be a valid, resumable series
+        assert len(read_pvd(out / "deposit.pvd")) >= 1
+        cmd = [sys.executable, "-m", "fipy_granular", "run", "--resume", str(out), "--quiet"]
+    assert kills >= 2
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    assert meta["complete"]
+    for k in ("vol1", "vol2", "tsum", "h", "R1", "R2", "layer1", "layer2"):
+        np.testing.assert_allclose(state[k], ref_state[k], rtol=0, atol=1e-12)
+    assert state["steps"] == ref_state["steps"]
+    times = [t for t, _ in read_pvd(out / "deposit.pvd")]
+    assert times == sorted(times) and len(times) == 41
+
+
+def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(RESUME)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "fipy_granular", "run", str(cfg),
+                             "--output", str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    while _frames_done(out) < 2 and proc.poll() is None:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "--resume" in err and "Traceback" not in err
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    assert not meta["complete"] and state["t"] > 0
+    res = cli("run", "--resume", str(out), "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert load_checkpoint(out / "checkpoint.npz")[1]["complete"]
