@@ -25,7 +25,7 @@ from examples.fig_perco import fill, stratification_metrics
 HERE = Path(__file__).resolve().parent
 
 CASES = [("flux J", "J", [0.5, 1.0, 2.0]),
-         ("surface layer / d", "surface_layer", [0.25, 0.5, 1.0, 2.0]),
+         ("surface layer / d", "surface_layer", [0.1, 0.25, 0.5, 1.0, 2.0]),
          ("lambda", "lam", [8.0, 12.0, 20.0])]
 
 

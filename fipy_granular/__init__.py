@@ -6,19 +6,27 @@ granular mixtures III".  The public namespace:
 - :class:`Mixture` and :mod:`presets` - the collision matrix and the paper's cases;
 - :func:`steady_fill`, :func:`power_law_exponent` - the steady filling of a silo;
 - :class:`Silo` - time-dependent filling, the deposit in the cross-section;
-- :func:`layers`, :func:`segregation_front` - reading a deposit.
+- :func:`layers`, :func:`segregation_front` - reading a deposit;
+- :func:`load_config`, :func:`resolve_config`, :func:`run_job` - configured runs, as
+  ``fipy-granular run`` does them.
 """
 
-from . import presets
+__version__ = "0.1.0"
+
+from . import presets  # noqa: E402 (the version first: job.py reads it)
 from .analysis import layers, segregation_front
+from .config import ConfigError
+from .config import load as load_config
+from .config import resolve as resolve_config
+from .job import run_job
 from .mixture import Mixture, ParameterError
 from .silo import Silo, SimulationError
 from .steady import (SteadyProfile, fit_power_law, local_exponent, minimal_model_profile,
                      power_law_exponent, steady_fill)
 
-__version__ = "0.1.0"
 
 __all__ = ["Mixture", "ParameterError", "presets", "Silo", "SimulationError", "layers",
-           "segregation_front", "SteadyProfile", "steady_fill",
+           "segregation_front", "ConfigError", "load_config", "resolve_config", "run_job",
+           "SteadyProfile", "steady_fill",
            "power_law_exponent", "fit_power_law", "local_exponent", "minimal_model_profile",
            "__version__"]

@@ -214,6 +214,8 @@ class Deposit:
         Mean time at which the material of a cell reached the static phase.
     fill : ndarray
         Occupied fraction of each cell; NaN inside the floor.
+
+    :meth:`fields` also gives ``floor``, the fraction of each cell below the floor.
     """
 
     def __init__(self, length, nx, height, ny, floor=None, surface_layer=1.0):
@@ -298,8 +300,9 @@ class Deposit:
             phi1 = np.where(occupied, v1 / np.where(occupied, tot, 1.0), np.nan)
             t_laid = np.where(occupied, ts / np.where(occupied, tot, 1.0), np.nan)
             fill = np.where(self.cap > 0, tot / (self.dx * self.dy), np.nan)
+        floor = 1.0 - self.cap / (self.dx * self.dy)
         return dict(phi1=phi1, phi2=1.0 - phi1, fill=fill, t_laid=t_laid,
-                    volume1=v1, volume2=v2)
+                    volume1=v1, volume2=v2, floor=floor)
 
     @property
     def phi1(self):

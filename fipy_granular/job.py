@@ -47,8 +47,11 @@ class _Progress:
         if not quiet and self.stream.isatty():
             try:
                 from tqdm import tqdm
+                # a tty that reports no size (0 x 0) would hide the bar: fall back
+                size = shutil.get_terminal_size((100, 24))
                 self.bar = tqdm(total=round(until * gamma, 6), unit="t", file=self.stream,
-                                dynamic_ncols=True,
+                                ncols=size.columns if size.columns > 0 else 100,
+                                nrows=size.lines if size.lines > 1 else 24,
                                 bar_format="{l_bar}{bar}| t {n:.0f}/{total:.0f} "
                                            "[{elapsed}<{remaining}] {postfix}")
             except ImportError:  # progress bars are optional

@@ -310,12 +310,13 @@ class Mixture:
         R2e = np.asarray(R2, dtype=float) * self.screening(R1, R2)
         return M11 * R1 + M12 * R2e, M21 * R1 + M22 * R2e
 
-    def total_exchange(self, theta, phi1, R1, R2):
-        """``E_1 + E_2`` (eq. E1 and its type-2 partner) with ``E_a`` the column sums of M.
+    def E(self, theta, phi1, R1, R2):
+        """``(E_1, E_2)``: the exchange caused by each rolling species (eq. E1).
 
-        ``E_1 = [(a_1 - b_1) phi_1 + (x_1 - z_1) phi_2] R_1``; in the canonical
-        form, where no rate is cut at zero, ``E_1 = gamma (theta -
-        theta_1(phi_2)) R_1``.
+        ``E_1 = [(a_1 - b_1) phi_1 + (x_1 - z_1) phi_2] R_1``, the column sums
+        of M times R; in the canonical form, where no rate is cut at zero,
+        ``E_1 = gamma (theta - theta_1(phi_2)) R_1``.  ``R_2`` is screened by
+        percolation.
         """
         c = self.collision(theta)
         phi1 = np.asarray(phi1, dtype=float)
@@ -323,6 +324,11 @@ class Mixture:
         R2e = np.asarray(R2, dtype=float) * self.screening(R1, R2)
         E1 = (c["d1"] * phi1 + (c["x1"] - c["z1"]) * phi2) * np.asarray(R1, dtype=float)
         E2 = (c["d2"] * phi2 + (c["x2"] - c["z2"]) * phi1) * R2e
+        return E1, E2
+
+    def total_exchange(self, theta, phi1, R1, R2):
+        """``E_1 + E_2 = Gamma_1 + Gamma_2 = -dh/dt`` (eqs. E1, dot_h)."""
+        E1, E2 = self.E(theta, phi1, R1, R2)
         return E1 + E2
 
     def collision_table(self, n=4097, theta_max=0.5 * math.pi):

@@ -209,7 +209,8 @@ def test_kill_9_and_resume_give_the_same_deposit(tmp_path):
     assert times == sorted(times) and len(times) == 41
 
 
-def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_signal_writes_a_checkpoint_and_resume_finishes(tmp_path, signum):
     cfg = tmp_path / "c.toml"
     cfg.write_text(RESUME)
     out = tmp_path / "out"
@@ -217,7 +218,7 @@ def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
                              "--output", str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
     while _frames_done(out) < 2 and proc.poll() is None:
         time.sleep(0.01)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and "--resume" in err and "Traceback" not in err
     state, meta = load_checkpoint(out / "checkpoint.npz")
@@ -225,3 +226,36 @@ def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
     res = cli("run", "--resume", str(out), "--quiet")
     assert res.returncode == 0, res.stderr
     assert load_checkpoint(out / "checkpoint.npz")[1]["complete"]
+
+
+def test_progress_lines_when_not_on_a_terminal(tmp_path, small_config):
+    res = cli("run", str(small_config), "--output", str(tmp_path / "o"))
+    assert res.returncode == 0
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("[fipy-granular] t = ")]
+    assert lines and "(100%)" in lines[-1] and "mean rise" in lines[-1] and "left" in lines[-1]
+    quiet = cli("run", str(small_config), "--output", str(tmp_path / "q"), "--quiet")
+    assert quiet.returncode == 0 and quiet.stderr == "" and quiet.stdout == ""
+
+
+def test_progress_bar_on_a_terminal(tmp_path, small_config):
+    import pty
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "fipy_granular", "run", str(small_config),
+                             "--output", str(tmp_path / "o")], stdin=slave, stdout=slave,
+                            stderr=slave, close_fds=True)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+    proc.wait(timeout=120)
+    os.close(master)
+    text = b"".join(chunks).decode(errors="replace")
+    assert proc.returncode == 0
+    assert "mean rise" in text and "%|" in text  # a tqdm bar, not log lines
+    assert "[fipy-granular] t = " not in text

@@ -28,6 +28,9 @@ def test_column_sums_are_E1_plus_E2(build):
     G1, G2 = mix.exchange(theta, phi1, R1, R2)
     np.testing.assert_allclose(G1 + G2, mix.total_exchange(theta, phi1, R1, R2),
                                rtol=0, atol=1e-12)
+    E1, E2 = mix.E(theta, phi1, R1, R2)
+    M11, M12, M21, M22 = mix.matrix(theta, phi1)
+    np.testing.assert_allclose(E1, (M11 + M21) * R1, rtol=0, atol=1e-12)  # column sums
 
 
 @pytest.mark.parametrize("build", ALL_CASES)

@@ -41,9 +41,9 @@ def test_fipy_formulation_equals_compiled_kernel():
     np.testing.assert_allclose(a.deposit.volume1, b.deposit.volume1, rtol=0, atol=1e-10)
 
 
-def steady_errors(mixture, nx, length=100.0):
+def steady_errors(mixture, nx, length=100.0, **options):
     """Run from a heap near repose until the surface has risen 30 grains."""
-    silo = Silo(mixture, length, nx, 180.0, 90, feed=(0.5, 0.5), initial="heap")
+    silo = Silo(mixture, length, nx, 180.0, 90, feed=(0.5, 0.5), initial="heap", **options)
     w = silo.rise_rate
     silo.advance(30.0 * mixture.grain_size / w)
     x_face = np.arange(1, nx) * silo.dx
@@ -59,6 +59,15 @@ def steady_errors(mixture, nx, length=100.0):
 @pytest.mark.parametrize("name", ["case_b", "case_c"])
 def test_steady_state_is_reached(name):
     flux_err, phi_err = steady_errors(ALL[name](), 200)
+    assert flux_err < 0.01
+    assert phi_err < 0.01
+
+
+@pytest.mark.parametrize("options", [dict(small_angle=True), dict(surface_layer=0.1),
+                                     dict(surface_layer=3.0)])
+def test_steady_state_does_not_depend_on_angle_option_or_surface_layer(options):
+    """MODEL.md: steady profiles do not depend on arctan vs small angle; nor on the layer."""
+    flux_err, phi_err = steady_errors(presets.case_c(), 200, **options)
     assert flux_err < 0.01
     assert phi_err < 0.01
 

@@ -1,7 +1,8 @@
 """ParaView time series of a silo run.
 
 Each frame writes ``deposit_NNNNN.vti`` (the cross-section: cell arrays
-``phi1, phi2, fill, t_laid, volume1, volume2``; the floor is NaN in ``fill``)
+``phi1, phi2, fill, t_laid, volume1, volume2, floor``; ``floor`` is the
+fraction of a cell below the silo floor, and ``fill`` is NaN inside it)
 and ``surface_NNNNN.vtp`` (a line along the static surface with point arrays
 ``h, R1, R2, theta, phi1``), then rewrites ``deposit.pvd`` and
 ``surface.pvd``.  Every file is written under a temporary name and renamed,
