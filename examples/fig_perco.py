@@ -9,7 +9,7 @@ the full heap.  Layers appear in (b) only once the heap's toe has reached the
 wall; before that the growing heap only segregates (the triangle at the
 bottom right).
 
-Run:  python examples/fig_perco.py  [OUTPUT_DIR]
+Run:  python -m examples.fig_perco  [OUTPUT_DIR]
 """
 
 import sys

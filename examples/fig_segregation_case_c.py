@@ -7,7 +7,7 @@ dotted line is eq. fit, phi_1 = (1 + xi_12/x_2) A x^eta, fitted over the
 bottom tenth of the silo; that fit gives an effective exponent, which
 approaches eta only far below x = 1e-2 L (both are reported).
 
-Run:  python examples/fig_segregation_case_c.py  [OUTPUT_DIR]
+Run:  python -m examples.fig_segregation_case_c  [OUTPUT_DIR]
 """
 
 import sys

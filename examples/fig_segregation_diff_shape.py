@@ -6,7 +6,7 @@ x(theta_rm) = 0.375 gamma.  Steady filling (eqs. theta, phii and the exact
 form with the v/x terms): at x = L the rolling phase is half and half, yet
 phi_r > phi_m; phi_r falls slowly down the slope (continuous segregation).
 
-Run:  python examples/fig_segregation_diff_shape.py  [OUTPUT_DIR]
+Run (from the repository root):  python -m examples.fig_segregation_diff_shape  [OUTPUT_DIR]
 """
 
 import sys

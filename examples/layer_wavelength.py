@@ -12,7 +12,7 @@ Experiments (Makse et al., Nature 386, 379 (1997); Phys. Rev. E 58, 3357
 implemented here, does not: the table shows a weak growth with J and a
 clear one with the surface layer and with lambda (see README.md).
 
-Run:  python examples/layer_wavelength.py  [OUTPUT_DIR]   (about a minute)
+Run:  python -m examples.layer_wavelength  [OUTPUT_DIR]   (about 20 s)
 """
 
 import csv

@@ -8,7 +8,8 @@ granular mixtures III".  The public namespace:
 - :class:`Silo` - time-dependent filling, the deposit in the cross-section;
 - :func:`layers`, :func:`segregation_front` - reading a deposit;
 - :func:`load_config`, :func:`resolve_config`, :func:`run_job` - configured runs, as
-  ``fipy-granular run`` does them.
+  ``fipy-granular run`` does them;
+- :func:`sweep` - parameter studies on Dask.
 """
 
 __version__ = "0.1.0"
@@ -21,12 +22,13 @@ from .config import resolve as resolve_config
 from .job import run_job
 from .mixture import Mixture, ParameterError
 from .silo import Silo, SimulationError
+from .sweep import sweep
 from .steady import (SteadyProfile, fit_power_law, local_exponent, minimal_model_profile,
                      power_law_exponent, steady_fill)
 
 
 __all__ = ["Mixture", "ParameterError", "presets", "Silo", "SimulationError", "layers",
-           "segregation_front", "ConfigError", "load_config", "resolve_config", "run_job",
+           "segregation_front", "ConfigError", "load_config", "resolve_config", "run_job", "sweep",
            "SteadyProfile", "steady_fill",
            "power_law_exponent", "fit_power_law", "local_exponent", "minimal_model_profile",
            "__version__"]

@@ -49,6 +49,17 @@ def _parser():
     n = sub.add_parser("info", help="summarise an output directory")
     n.add_argument("directory")
 
+    w = sub.add_parser("sweep", help="run a parameter sweep on Dask",
+                       description="Run every case of a sweep file on a Dask cluster: a local "
+                                   "one (one single-threaded worker per core) or, with "
+                                   "--scheduler, an existing one. A re-run skips finished cases.")
+    w.add_argument("sweep", help="sweep file (TOML: mode, vtk, [base], [axes])")
+    w.add_argument("--output", "-o", default="sweep-output", help="sweep directory")
+    w.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+    w.add_argument("--workers", type=int, default=None,
+                   help="workers of the local cluster (default: one per core)")
+    w.add_argument("--quiet", "-q", action="store_true", help="no progress output")
+
     s = sub.add_parser("steady", help="steady filling profiles (section 'Segregation in the "
                                       "filling of a silo')")
     s.add_argument("--preset", default=None, help="mixture preset (default case-b)")
@@ -113,6 +124,29 @@ def _cmd_info(args):
     return 0
 
 
+def _cmd_sweep(args):
+    from .sweep import load_sweep, sweep
+    if args.workers is not None and args.workers < 1:
+        raise _BadInput(f"--workers = {args.workers}: must be >= 1")
+    if args.workers is not None and args.scheduler:
+        raise _BadInput("--workers and --scheduler: the workers of an existing cluster are its own")
+    spec = load_sweep(args.sweep)  # checked before anything starts
+    try:
+        ds = sweep(spec, output=args.output, workers=args.workers, scheduler=args.scheduler,
+                   progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished cases are kept in {args.output}; run the same command "
+              "again to complete the others", file=sys.stderr)
+        return 130
+    status = [str(s) for s in ds["status"].values.ravel()]
+    failed = status.count("failed")
+    if not args.quiet:
+        print(f"{len(status)} cases: {status.count('done')} run, {status.count('skipped')} "
+              f"finished before, {failed} failed; summary in {args.output}/summary.csv and "
+              "summary.nc")
+    return 1 if failed else 0
+
+
 def _cmd_steady(args):
     from . import presets
     from .config import _mixture_from, load
@@ -147,7 +181,7 @@ def main(argv=None):
     try:
         args = _parser().parse_args(argv)
         command = {"run": _cmd_run, "init": _cmd_init, "presets": _cmd_presets,
-                   "info": _cmd_info, "steady": _cmd_steady}[args.command]
+                   "info": _cmd_info, "steady": _cmd_steady, "sweep": _cmd_sweep}[args.command]
         return command(args)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)

@@ -40,3 +40,26 @@ def test_fig_perco(tmp_path):
     assert out["front_width"] < 25.0 and out["phi_pour"] > 0.95 and out["phi_wall"] < 0.05
     assert out["layer_pairs"] >= 4 and out["min_swing"] > 0.5
     assert out["wavelength"] == pytest.approx(11.7, abs=0.6)  # pinned, +- one deposit cell
+
+
+def test_segregation_strength(tmp_path):
+    from examples import segregation_strength
+    rows = segregation_strength.run(tmp_path)
+    for case in ("A", "B"):
+        eta = [r["eta"] for r in rows if r["case"] == case]
+        spread = [r["spread"] for r in rows if r["case"] == case]
+        assert np.all(np.diff(eta) > 0) and np.all(np.diff(spread) > 0)
+    # the 6-degree roughness difference is the paper's case B
+    b6 = [r for r in rows if r["case"] == "B" and r["difference_deg"] == 6.0][0]
+    assert b6["eta"] == pytest.approx(fg.power_law_exponent(fg.presets.case_b()), rel=1e-12)
+
+
+def test_regime_map_corners(tmp_path):
+    """A reduced map: the three regimes where the full map (README) puts them."""
+    from examples import regime_map
+    out = regime_map.run(tmp_path, diffs=[-8.0, 12.0], lams=[0.0, 12.0, 40.0])
+    reg = out["regimes"]
+    assert reg[0, 0] == "continuous segregation" and reg[1, 0] == "continuous segregation"
+    assert reg[0, 2] == "complete segregation"
+    assert reg[1, 1] == "stratification"
+    assert (tmp_path / "regime_map.png").exists() and (tmp_path / "regime_map.csv").exists()

@@ -1,0 +1,330 @@
+"""Parameter sweeps on Dask: many silo fills, one directory and one table row each.
+
+A sweep file (TOML)::
+
+    mode = "product"          # or "zip": the axes advance together
+    vtk = false               # write each case's ParaView series too
+    [base]                    # a run config (same schema as `fipy-granular run`)
+    mixture = { preset = "stratification" }
+    run = { rise = 20.0 }
+    [axes]                    # "section.key" = [values]
+    "mixture.lam" = [4.0, 12.0]
+    "feed.J1" = [0.25, 0.5]
+
+Each case is the base config with one value from each axis; its directory
+``cases/<id>`` is named by a hash of the case's resolved config, and holds
+the case's ``config.toml``, ``metrics.json`` (and ParaView series if asked).
+Cases run as Dask tasks: on a ``dask.distributed.LocalCluster`` (one
+single-threaded worker process per core) or on any existing cluster.  A
+re-run skips finished cases and resumes or restarts unfinished ones; a
+failing case is recorded with its error and does not stop the others.  The
+summary is ``summary.csv`` and ``summary.nc`` (an xarray Dataset indexed by
+the swept axes).
+"""
+
+import copy
+import itertools
+import json
+import math
+import os
+import tomllib
+from pathlib import Path
+
+from .config import SCHEMA, ConfigError, config_hash, resolve
+
+__all__ = ["load_sweep", "expand_cases", "sweep", "run_case", "classify_regime",
+           "SUMMARY_COLUMNS"]
+
+#: metric columns of the summary table (dotted paths into metrics.json)
+SUMMARY_COLUMNS = ("layers.count", "layers.wavelength", "layers.swing",
+                   "segregation_front.width", "segregation_front.phi_wall",
+                   "segregation_front.phi_pour", "rise_rate.measured", "steps", "wall_time_s",
+                   "mass_balance.species1.relative_residual",
+                   "mass_balance.species2.relative_residual")
+
+
+def _flatten_axes(axes, prefix=""):
+    """``{"mixture": {"lam": [..]}}`` or ``{"mixture.lam": [..]}`` -> ``{"mixture.lam": [..]}``."""
+    out = {}
+    for key, value in axes.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(_flatten_axes(value, prefix=f"{path}."))
+        else:
+            out[path] = value
+    return out
+
+
+def load_sweep(source):
+    """Read and check a sweep (a TOML path or a dict); returns a normalised dict."""
+    if isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        try:
+            with open(path, "rb") as fh:
+                raw = tomllib.load(fh)
+        except FileNotFoundError:
+            raise ConfigError(f"sweep = {str(path)!r}: no such file") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"sweep = {str(path)!r}: not valid TOML ({exc})") from None
+    else:
+        raw = copy.deepcopy(source)
+    known = {"mode", "vtk", "base", "axes"}
+    for key in raw:
+        if key not in known:
+            import difflib
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ConfigError(f"sweep.{key}: unknown key{hint}; known: {', '.join(sorted(known))}")
+    mode = raw.get("mode", "product")
+    if mode not in ("product", "zip"):
+        raise ConfigError(f"sweep.mode = {mode!r}: must be 'product' or 'zip'")
+    vtk = raw.get("vtk", False)
+    if not isinstance(vtk, bool):
+        raise ConfigError(f"sweep.vtk = {vtk!r}: must be true or false")
+    base = raw.get("base", {})
+    if not isinstance(base, dict):
+        raise ConfigError(f"sweep.base = {base!r}: must be a table (a run config)")
+    axes = _flatten_axes(raw.get("axes", {}))
+    if not axes:
+        raise ConfigError("sweep.axes: give at least one axis, e.g. \"mixture.lam\" = [4.0, 12.0]")
+    for path, values in axes.items():
+        parts = path.split(".")
+        if len(parts) != 2 or parts[0] not in SCHEMA or parts[1] not in SCHEMA[parts[0]]:
+            raise ConfigError(f"sweep.axes.{path}: not a config key (section.key)")
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"sweep.axes.{path} = {values!r}: must be a non-empty list")
+    if mode == "zip" and len({len(v) for v in axes.values()}) > 1:
+        raise ConfigError("sweep.axes: with mode = 'zip' every axis needs the same length "
+                          f"(got {', '.join(f'{k}: {len(v)}' for k, v in axes.items())})")
+    spec = dict(mode=mode, vtk=vtk, base=base, axes=axes)
+    resolve(expand_cases(spec)[0][1])  # the base with the first values must be valid
+    return spec
+
+
+def expand_cases(spec):
+    """The cases of a sweep: ``[(values, raw_config), ...]`` with ``values`` per axis."""
+    names = list(spec["axes"])
+    combos = (zip(*spec["axes"].values()) if spec["mode"] == "zip"
+              else itertools.product(*spec["axes"].values()))
+    cases = []
+    for combo in combos:
+        cfg = copy.deepcopy(spec["base"])
+        for name, value in zip(names, combo):
+            section, key = name.split(".")
+            cfg.setdefault(section, {})[key] = value
+        cfg.setdefault("run", {})["vtk"] = spec["vtk"]
+        cases.append((dict(zip(names, combo)), cfg))
+    return cases
+
+
+def run_case(raw_cfg, directory):
+    """Run one case into ``directory`` (a Dask task); never raises.
+
+    Returns ``{"status": "done" | "skipped" | "failed", "metrics": ..., "error": ...}``.
+    A finished case with the same config is skipped; an unfinished one is
+    resumed from its checkpoint (or restarted if it has none).
+    """
+    from .job import run_job
+    out = Path(directory)
+    try:
+        cfg = resolve(raw_cfg)
+        done = out / "metrics.json"
+        if done.exists():
+            metrics = json.loads(done.read_text())
+            if metrics.get("config_hash") == config_hash(cfg):
+                return dict(status="skipped", metrics=metrics, error="")
+        resume = (out / "checkpoint.npz").exists() and (out / "config.toml").exists()
+        try:
+            metrics = run_job(cfg, output=out, resume=resume, overwrite=not resume, quiet=True)
+        except Exception:  # noqa: BLE001 - an unusable partial directory: start again
+            if not resume:
+                raise
+            metrics = run_job(cfg, output=out, overwrite=True, quiet=True)
+        (out / "error.txt").unlink(missing_ok=True)
+        return dict(status="done", metrics=metrics, error="")
+    except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
+        message = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "error.txt").write_text(message + "\n")
+        except OSError:
+            pass
+        return dict(status="failed", metrics=None, error=message)
+
+
+def classify_regime(metrics, min_pairs=2, min_swing=0.5, max_front=0.25, length=None):
+    """Name the regime of a finished run from its metrics.
+
+    ``stratification`` when at least ``min_pairs`` layer pairs swinging by
+    ``min_swing`` are met at x = L/2; ``complete segregation`` when each
+    species is pure (within 0.05) at its end of a horizontal line and the
+    front is narrower than ``max_front`` L; else ``continuous segregation``.
+    """
+    if metrics is None:
+        return "failed"
+    lay = metrics["layers"]
+    if lay["count"] >= min_pairs and (lay["swing"] or 0) > min_swing:
+        return "stratification"
+    front = metrics["segregation_front"]
+    length = length if length is not None else 2 * lay["x"]
+    pw, pp, width = front["phi_wall"], front["phi_pour"], front["width"]
+    if None not in (pw, pp, width) and width < max_front * length and \
+            min(pw, pp) < 0.05 and max(pw, pp) > 0.95:
+        return "complete segregation"
+    return "continuous segregation"
+
+
+def _get(metrics, path):
+    value = metrics
+    for part in path.split("."):
+        if not isinstance(value, dict) or part not in value:
+            return math.nan
+        value = value[part]
+    return math.nan if value is None else value
+
+
+def _summary(spec, cases, results, ids):
+    import pandas as pd
+    rows = []
+    for (values, raw), res, cid in zip(cases, results, ids):
+        row = dict(case=cid, **values, status=res["status"], error=res["error"])
+        m = res["metrics"]
+        for col in SUMMARY_COLUMNS:
+            row[col] = math.nan if m is None else _get(m, col)
+        length = resolve(raw)["silo"]["length"] if m is not None else None
+        row["regime"] = classify_regime(m, length=length)
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    names = list(spec["axes"])
+    if spec["mode"] == "product":
+        ds = table.set_index(names).to_xarray()
+    else:
+        ds = table.set_index("case").to_xarray()
+        ds = ds.set_coords(names)
+    return table, ds
+
+
+def _write_summary(out, table, ds):
+    from .io.vtk import atomic_write_text
+    atomic_write_text(out / "summary.csv", table.to_csv(index=False))
+    tmp = out / ".summary.nc.tmp"
+    clean = ds.copy()
+    for name, var in clean.data_vars.items():  # netCDF3 has no object dtype
+        if var.dtype == object:
+            clean[name] = var.astype(str)
+    clean.attrs["columns"] = ", ".join(SUMMARY_COLUMNS)
+    clean.to_netcdf(tmp, engine="scipy")
+    os.replace(tmp, out / "summary.nc")
+
+
+def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None,
+          progress=True):
+    """Run every case of a sweep on Dask; returns the summary as an xarray Dataset.
+
+    Parameters
+    ----------
+    spec : path or dict
+        A sweep file or its contents (see the module docstring).
+    output : path
+        Directory of the sweep: ``cases/<id>/``, ``summary.csv``, ``summary.nc``.
+    client : dask.distributed.Client, optional
+        Run on this client's cluster.
+    workers : int, optional
+        Size of the LocalCluster started when no client or scheduler is given
+        (default: one single-threaded worker process per core).
+    scheduler : str, optional
+        Address of an existing Dask scheduler to connect to.
+    progress : bool
+        A progress bar (or log lines) over cases.
+    """
+    spec = load_sweep(spec)
+    cases = expand_cases(spec)
+    resolved = [resolve(raw) if _valid(raw) else None for _, raw in cases]
+    ids = [config_hash(cfg)[:12] if cfg is not None else f"invalid-{k:04d}"
+           for k, cfg in enumerate(resolved)]
+    out = Path(output)
+    (out / "cases").mkdir(parents=True, exist_ok=True)
+    from .io.vtk import atomic_write_text
+    atomic_write_text(out / "sweep.json", json.dumps(spec, indent=2, default=str))
+
+    from dask.distributed import Client, LocalCluster, as_completed
+    own_cluster = own_client = None
+    if client is None:
+        if scheduler is not None:
+            client = own_client = Client(scheduler)
+        else:
+            n = workers or os.cpu_count() or 1
+            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+            client = own_client = Client(own_cluster)
+    results = [None] * len(cases)
+    bar = _CaseProgress(len(cases), enabled=progress)
+    try:
+        futures = {}
+        for k, ((_, raw), cid) in enumerate(zip(cases, ids)):
+            fut = client.submit(run_case, raw, str((out / "cases" / cid).resolve()),
+                                key=f"fipy-granular-case-{cid}-{k}", pure=False)
+            futures[fut] = k
+        for fut in as_completed(futures):
+            k = futures[fut]
+            try:
+                results[k] = fut.result()
+            except Exception as exc:  # noqa: BLE001 - a lost worker, say
+                results[k] = dict(status="failed", metrics=None,
+                                  error=f"{type(exc).__name__}: {exc}".splitlines()[0])
+            bar.update(results[k]["status"])
+    except KeyboardInterrupt:
+        for fut in futures:
+            fut.cancel()
+        raise
+    finally:
+        bar.close()
+        done = [r if r is not None else dict(status="not run", metrics=None, error="")
+                for r in results]
+        table, ds = _summary(spec, cases, done, ids)
+        _write_summary(out, table, ds)
+        if own_client is not None:
+            own_client.close()
+        if own_cluster is not None:
+            own_cluster.close()
+    return ds
+
+
+def _valid(raw):
+    try:
+        resolve(raw)
+        return True
+    except ConfigError:
+        return False
+
+
+class _CaseProgress:
+    def __init__(self, total, enabled=True):
+        import sys
+        self.total, self.count, self.enabled = total, 0, enabled
+        self.counts = {}
+        self.bar = None
+        if enabled and sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+                self.bar = tqdm(total=total, unit="case", file=sys.stderr)
+            except ImportError:
+                self.bar = None
+
+    def update(self, status):
+        import sys
+        self.count += 1
+        self.counts[status] = self.counts.get(status, 0) + 1
+        if not self.enabled:
+            return
+        text = ", ".join(f"{v} {k}" for k, v in sorted(self.counts.items()))
+        if self.bar is not None:
+            self.bar.set_postfix_str(text, refresh=False)
+            self.bar.update(1)
+        else:
+            print(f"[fipy-granular sweep] {self.count}/{self.total} cases ({text})",
+                  file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()

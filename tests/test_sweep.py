@@ -1,0 +1,121 @@
+"""Parameter sweeps on a local Dask cluster."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from fipy_granular.config import ConfigError
+from fipy_granular.sweep import SUMMARY_COLUMNS, expand_cases, load_sweep, run_case, sweep
+
+SMALL = {
+    "mode": "product",
+    "base": {"mixture": {"preset": "stratification"}, "silo": {"length": 30.0, "nx": 60},
+             "run": {"rise": 6.0, "frames": 4}},
+    "axes": {"mixture.lam": [4.0, 12.0], "feed.J1": [0.25, 0.5]},
+}
+
+
+def test_sweep_on_a_local_cluster_equals_cases_run_one_by_one(tmp_path):
+    import xarray as xr
+    from dask.distributed import Client, LocalCluster
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        ds = sweep(SMALL, output=tmp_path / "sw", client=client, progress=False)
+    assert dict(ds.sizes) == {"mixture.lam": 2, "feed.J1": 2}
+    assert set(ds["status"].values.ravel()) == {"done"}
+    on_disk = xr.open_dataset(tmp_path / "sw" / "summary.nc", engine="scipy")
+    np.testing.assert_array_equal(on_disk["steps"].values, ds["steps"].values)
+    for values, raw in expand_cases(load_sweep(SMALL)):
+        alone = run_case(raw, tmp_path / f"alone-{values['mixture.lam']}-{values['feed.J1']}")
+        assert alone["status"] == "done"
+        row = ds.sel({"mixture.lam": values["mixture.lam"], "feed.J1": values["feed.J1"]})
+        for col in SUMMARY_COLUMNS:
+            if col == "wall_time_s":
+                continue
+            want = alone["metrics"]
+            for part in col.split("."):
+                want = want[part]
+            got = row[col].item()
+            if want is None:
+                assert np.isnan(got)
+            else:
+                assert got == want, col
+
+
+def test_failing_case_is_recorded_and_others_run(tmp_path):
+    spec = dict(SMALL, axes={"mixture.theta11": [32.0, 95.0]})
+    ds = sweep(spec, output=tmp_path / "sw", workers=1, progress=False)
+    status = list(ds["status"].values)
+    assert status.count("done") == 1 and status.count("failed") == 1
+    err = str(ds["error"].values[status.index("failed")])
+    assert "theta11 = 95.0" in err
+
+
+@pytest.mark.parametrize("text,key", [
+    ('mode = "cross"\n[axes]\n"mixture.lam" = [1.0]\n', "sweep.mode"),
+    ('[axes]\n"mixture.lamda" = [1.0]\n', "sweep.axes.mixture.lamda"),
+    ('mode = "zip"\n[axes]\n"mixture.lam" = [1.0, 2.0]\n"feed.J1" = [0.1]\n', "same length"),
+    ('[base.silo]\nnx = -3\n[axes]\n"mixture.lam" = [1.0]\n', "silo.nx = -3"),
+    ('workers = 3\n[axes]\n"mixture.lam" = [1.0]\n', "sweep.workers"),
+])
+def test_bad_sweep_files(tmp_path, text, key):
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        load_sweep(path)
+    res = subprocess.run([sys.executable, "-m", "fipy_granular", "sweep", str(path),
+                          "--output", str(tmp_path / "o")], capture_output=True, text=True)
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
+SLOW = """
+mode = "zip"
+[base]
+mixture = { preset = "stratification" }
+silo = { length = 60.0, nx = 240 }
+run = { rise = 10.0, frames = 4 }
+[axes]
+"feed.J1" = [0.40, 0.42, 0.44, 0.46, 0.48, 0.50]
+"""
+
+
+def _finished(out):
+    return sorted(p.parent.name for p in (out / "cases").glob("*/metrics.json"))
+
+
+@pytest.mark.parametrize("how", ["kill", "ctrl-c"])
+def test_interrupted_sweep_rerun_completes_only_the_missing_cases(tmp_path, how):
+    path = tmp_path / "s.toml"
+    path.write_text(SLOW)
+    out = tmp_path / "sw"
+    cmd = [sys.executable, "-m", "fipy_granular", "sweep", str(path), "--output", str(out),
+           "--workers", "1", "--quiet"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 240
+    while len(_finished(out)) < 2 and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep ended before it could be interrupted"
+    if how == "kill":
+        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, no goodbye
+        proc.wait()
+    else:
+        os.kill(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 130 and "run the same command again" in err
+        assert "Traceback" not in err
+    before = _finished(out)
+    assert 2 <= len(before) < 6
+    stamps = {c: (out / "cases" / c / "metrics.json").stat().st_mtime_ns for c in before}
+    res = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert f"{6 - len(before)} run, {len(before)} finished before, 0 failed" in res.stdout
+    assert len(_finished(out)) == 6
+    for c, stamp in stamps.items():  # finished cases were not run again
+        assert (out / "cases" / c / "metrics.json").stat().st_mtime_ns == stamp
