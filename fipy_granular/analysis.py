@@ -102,8 +102,9 @@ def segregation_front(deposit, y=None):
     """Where along the slope species 1 gives way to species 2, and how sharply.
 
     Along the horizontal line at height ``y`` (default: 3/4 of the lowest
-    surface height, a line through the upper part of the fill), phi_1(x)
-    is smoothed over nothing and taken between its values at the two ends.
+    surface height, a line through the upper part of the fill), the change
+    of phi_1(x) is taken between its values at the two ends of the line, and
+    each level is located where phi_1 first reaches it coming from the wall.
 
     Returns
     -------
@@ -125,7 +126,7 @@ def segregation_front(deposit, y=None):
     out.update(phi_wall=lo, phi_pour=hi)
     if abs(hi - lo) < 1e-12:
         return out
-    # monotone envelope from the wall: first crossing of each level
+    # first crossing of each level, coming from the wall
     frac = (phi - lo) / (hi - lo)
 
     def crossing(level):

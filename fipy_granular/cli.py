@@ -149,12 +149,12 @@ def _cmd_sweep(args):
 
 def _cmd_steady(args):
     from . import presets
-    from .config import _mixture_from, load
+    from .config import load, mixture_from_config
     from .steady import steady_fill
     if args.preset and args.config:
         raise _BadInput("--preset and --config: give one of them")
     if args.config:
-        mix = _mixture_from(load(args.config)["mixture"])
+        mix = mixture_from_config(load(args.config)["mixture"])
     else:
         mix = presets.get(args.preset or "case-b")
     if args.points < 1:

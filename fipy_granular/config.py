@@ -18,8 +18,8 @@ from pathlib import Path
 from . import presets
 from .mixture import Mixture, ParameterError
 
-__all__ = ["ConfigError", "SCHEMA", "resolve", "load", "build", "to_toml", "config_hash",
-           "example_toml", "geometry_floor", "GEOMETRIES"]
+__all__ = ["ConfigError", "SCHEMA", "resolve", "load", "read_toml", "build", "to_toml",
+           "config_hash", "example_toml", "geometry_floor", "mixture_from_config"]
 
 
 
@@ -85,9 +85,6 @@ SCHEMA = {
     },
 }
 
-GEOMETRIES = ("rectangle", "inclined", "hopper")
-
-
 def _suggest(word, options):
     close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.5)
     return f" (did you mean {close[0]!r}?)" if close else ""
@@ -114,17 +111,21 @@ def _check_type(where, value, kind):
     return value
 
 
-def load(path):
-    """Read a TOML config file and :func:`resolve` it."""
+def read_toml(path, what="config"):
+    """The contents of a TOML file; a missing or broken file is a :class:`ConfigError`."""
     path = Path(path)
     try:
         with open(path, "rb") as fh:
-            raw = tomllib.load(fh)
+            return tomllib.load(fh)
     except FileNotFoundError:
-        raise ConfigError(f"config = {str(path)!r}: no such file") from None
+        raise ConfigError(f"{what} = {str(path)!r}: no such file") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config = {str(path)!r}: not valid TOML ({exc})") from None
-    return resolve(raw)
+        raise ConfigError(f"{what} = {str(path)!r}: not valid TOML ({exc})") from None
+
+
+def load(path):
+    """Read a TOML config file and :func:`resolve` it."""
+    return resolve(read_toml(path))
 
 
 def resolve(raw=None):
@@ -154,7 +155,8 @@ def resolve(raw=None):
     return out
 
 
-def _mixture_from(mix_cfg):
+def mixture_from_config(mix_cfg):
+    """The :class:`Mixture` of a resolved ``[mixture]`` section."""
     params = {k: mix_cfg[k] for k in ("theta11", "theta22", "theta12", "theta21",
                                       "x0", "dx12", "lam")}
     g, v = mix_cfg["gamma"], mix_cfg["v"]
@@ -185,7 +187,7 @@ def _resolve_mixture(cfg):
         raise ConfigError(f"mixture.{missing[0]}: missing (give it or a preset)")
     m["dx12"] = 0.0 if m["dx12"] is None else m["dx12"]
     m["lam"] = 0.0 if m["lam"] is None else m["lam"]
-    _mixture_from(m)  # validates
+    mixture_from_config(m)  # validates
 
 
 def geometry_floor(name, x_over_l):
@@ -282,7 +284,7 @@ def build(cfg):
     """A :class:`Silo` from a resolved config, and the run plan (model units)."""
     from .silo import Silo
     m, s, f, r = cfg["mixture"], cfg["silo"], cfg["feed"], cfg["run"]
-    mix = _mixture_from(m)
+    mix = mixture_from_config(m)
     d = mix.grain_size
     plan = _plan(cfg)
     initial = "heap" if s["initial"] == "heap" else "empty"

@@ -25,8 +25,8 @@ from numba import njit
 
 from .deposit import Deposit, exchange_all, surface_composition
 from .mixture import Mixture, ParameterError, _check_finite, _check_positive, check_fraction
-from .surface.kernel import (downhill_angle, exchange_rates, face_directions, stable_dt,
-                             update_surface)
+from .surface.kernel import (downhill_angle, exchange_rates, face_directions, land_on,
+                             stable_dt, update_surface)
 
 __all__ = ["Silo", "SimulationError"]
 
@@ -55,9 +55,7 @@ def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, t
     work = np.empty(2 * (n + 1))
     steps = 0
     while t < t_end and steps < max_steps:
-        dt = min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt), dt_max)
-        if t + dt >= t_end or t + 1.5 * dt > t_end:
-            dt = t_end - t if t + dt >= t_end else 0.5 * (t_end - t)
+        dt = land_on(t, min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt), dt_max), t_end)
         downhill_angle(h, dx, small_angle, theta)
         surface_composition(layer1, layer2, R1, R2, phi1)
         exchange_rates(theta, phi1, R1, R2, table, 0.5 * math.pi, lam, G1, G2)
@@ -240,8 +238,7 @@ class Silo:
         self.t = float(state["t"])
         self.steps = int(state["steps"])
         self.deposit.restore({k: state[k] for k in self.deposit.state()})
-        if self._fipy is not None:
-            self._fipy = None
+        self._fipy = None  # rebuilt from the restored state at the next step
 
     # ---------------------------------------------------------------- stepping
     def advance(self, t_end, max_steps=2**62):
@@ -287,10 +284,8 @@ class Silo:
         a1, a2, dirs = np.empty(n), np.empty(n), np.empty(n + 1)
         steps = 0
         while self.t < t_end and steps < max_steps:
-            dt = min(stable_dt(self.R1, self.R2, self.dx, mix.v, mix.gamma, self.cfl,
-                               self.gamma_dt), self.dt_max)
-            if self.t + dt >= t_end or self.t + 1.5 * dt > t_end:
-                dt = t_end - self.t if self.t + dt >= t_end else 0.5 * (t_end - self.t)
+            dt = land_on(self.t, min(stable_dt(self.R1, self.R2, self.dx, mix.v, mix.gamma,
+                                               self.cfl, self.gamma_dt), self.dt_max), t_end)
             downhill_angle(self.h, self.dx, self.small_angle, theta)
             surface_composition(d.layer1, d.layer2, self.R1, self.R2, phi1)
             exchange_rates(theta, phi1, self.R1, self.R2, self._table, _THETA_MAX, mix.lam,

@@ -27,10 +27,9 @@ import itertools
 import json
 import math
 import os
-import tomllib
 from pathlib import Path
 
-from .config import SCHEMA, ConfigError, config_hash, resolve
+from .config import SCHEMA, ConfigError, config_hash, read_toml, resolve
 
 __all__ = ["load_sweep", "expand_cases", "sweep", "run_case", "classify_regime",
            "SUMMARY_COLUMNS"]
@@ -58,14 +57,7 @@ def _flatten_axes(axes, prefix=""):
 def load_sweep(source):
     """Read and check a sweep (a TOML path or a dict); returns a normalised dict."""
     if isinstance(source, (str, os.PathLike)):
-        path = Path(source)
-        try:
-            with open(path, "rb") as fh:
-                raw = tomllib.load(fh)
-        except FileNotFoundError:
-            raise ConfigError(f"sweep = {str(path)!r}: no such file") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"sweep = {str(path)!r}: not valid TOML ({exc})") from None
+        raw = read_toml(source, what="sweep")
     else:
         raw = copy.deepcopy(source)
     known = {"mode", "vtk", "base", "axes"}

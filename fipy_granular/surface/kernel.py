@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["downhill_angle", "exchange_rates", "face_directions", "update_surface",
-           "stable_dt"]
+           "stable_dt", "land_on"]
 
 
 @njit(cache=True)
@@ -130,4 +130,18 @@ def stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt):
     dt = min(cfl * dx / v, gamma_dt / gamma)
     if rmax > 0.0:
         dt = min(dt, cfl * dx / (gamma * rmax))
+    return dt
+
+
+@njit(cache=True)
+def land_on(t, dt, t_end):
+    """The step to take from t: ``dt``, or what lands exactly on ``t_end``.
+
+    Within 1.5 steps of ``t_end`` the remainder is split in two rather than
+    leaving a sliver of a step.
+    """
+    if t + dt >= t_end:
+        return t_end - t
+    if t + 1.5 * dt > t_end:
+        return 0.5 * (t_end - t)
     return dt

@@ -1,0 +1,42 @@
+"""The lines the architecture never crosses, checked on the sources' imports."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PKG = Path(__file__).resolve().parents[1] / "fipy_granular"
+
+
+def imports(path):
+    tree = ast.parse(path.read_text())
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = "." * node.level + (node.module or "")
+            out.add(base)
+            out |= {f"{base}.{a.name}" if base.endswith(".") is False else base + a.name
+                    for a in node.names}
+    return out
+
+
+@pytest.mark.parametrize("module", ["mixture.py", "steady.py", "presets.py"])
+def test_physics_imports_no_fipy_io_or_cli(module):
+    names = imports(PKG / module)
+    for banned in ("fipy", "pyvista", "matplotlib", ".io", ".cli", ".job", ".silo", "argparse"):
+        assert not any(n == banned or n.startswith(banned + ".") for n in names), (module, banned)
+
+
+def test_deposit_and_surface_do_not_import_each_other():
+    assert not any("surface" in n for n in imports(PKG / "deposit.py"))
+    for path in (PKG / "surface").glob("*.py"):
+        assert not any("deposit" in n for n in imports(path)), path
+
+
+def test_only_the_cli_reads_the_command_line():
+    for path in PKG.rglob("*.py"):
+        if path.name in ("cli.py", "__main__.py"):
+            continue
+        assert "sys.argv" not in path.read_text(), path
