@@ -79,6 +79,8 @@ SCHEMA = {
         "duration": (float, None, "1/gamma: simulated time to run (overrides rise)"),
         "frames": (int, 40, "number of output frames (ParaView series, checkpoints)"),
         "vtk": (bool, True, "write the ParaView series"),
+        "checkpoint_seconds": (float, 30.0, "wall-clock seconds between checkpoints (taken at "
+                                            "frames; 0: at every frame)"),
         "cfl": (float, 0.2, "convection CFL number v dt/dx"),
         "gamma_dt": (float, 0.1, "largest gamma dt"),
         "backend": (str, "numba", "'numba' (compiled loop) or 'fipy' (FiPy terms, slow)"),
@@ -252,6 +254,7 @@ def _resolve_silo(cfg):
               ("feed.J1", f["J1"] >= 0, "must be >= 0"), ("feed.J2", f["J2"] >= 0, "must be >= 0"),
               ("run.rise", r["rise"] > 0, "must be > 0"),
               ("run.frames", r["frames"] >= 1, "must be >= 1"),
+              ("run.checkpoint_seconds", r["checkpoint_seconds"] >= 0, "must be >= 0"),
               ("run.cfl", 0 < r["cfl"] <= 0.5, "must lie in (0, 0.5]"),
               ("run.gamma_dt", 0 < r["gamma_dt"] <= 0.5, "must lie in (0, 0.5]"),
               ("run.backend", r["backend"] in ("numba", "fipy"), "must be 'numba' or 'fipy'")]

@@ -2,7 +2,8 @@
 
 The directory receives ``config.toml`` (the fully resolved config that
 reproduces the run), the ParaView series, ``checkpoint.npz`` (rewritten
-atomically at every frame, and on SIGINT/SIGTERM), and at the end
+atomically at a frame once ``run.checkpoint_seconds`` of wall time have
+passed since the last one, and on SIGINT/SIGTERM), and at the end
 ``metrics.json``, ``deposit.png`` and ``profiles.png``.  Everything is
 checked before anything is written.
 """
@@ -170,12 +171,16 @@ def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet
         if stop["signal"] is not None:
             raise Interrupted(stop["signal"])
 
+    last_checkpoint = [time.monotonic()]
+
     def on_frame(s):
         frames.append(s.t)
         frame_means.append((s.t, float(np.mean(s.h))))
-        m = _meta(cfg, s, False, frames)
-        m["frame_means"] = frame_means
-        save_checkpoint(out / "checkpoint.npz", s.state(), m)
+        if time.monotonic() - last_checkpoint[0] >= cfg["run"]["checkpoint_seconds"]:
+            m = _meta(cfg, s, False, frames)
+            m["frame_means"] = frame_means
+            save_checkpoint(out / "checkpoint.npz", s.state(), m)
+            last_checkpoint[0] = time.monotonic()
 
     old = {}
     for sig in (signal.SIGINT, signal.SIGTERM):

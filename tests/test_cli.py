@@ -166,6 +166,7 @@ nx = 600
 [run]
 rise = 20.0
 frames = 40
+checkpoint_seconds = 0.0
 """
 
 
