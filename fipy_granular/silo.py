@@ -9,8 +9,8 @@ Each step (explicit, MODEL.md numerical facts):
 3. the surface flow advances R_1, R_2 (convection downhill, exchange, influx
    at the pour point) and h by the settled exchange.
 
-The step obeys the convection CFL number, ``gamma dt`` and the uphill motion
-of the surface (:func:`~fipy_granular.surface.kernel.stable_dt`), and lands
+The step obeys the convection CFL number, the exchange rates (``rate dt <=
+gamma_dt``, rate at least gamma) and the uphill motion of the surface (:func:`~fipy_granular.surface.kernel.stable_dt`), and lands
 exactly on the times at which output is due.  ``backend="numba"`` runs the
 loop compiled; ``backend="fipy"`` advances the conservation laws with FiPy
 terms (:class:`~fipy_granular.surface.fipy_flow.FipySurface`) - the same
@@ -55,10 +55,11 @@ def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, t
     work = np.empty(2 * (n + 1))
     steps = 0
     while t < t_end and steps < max_steps:
-        dt = land_on(t, min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt), dt_max), t_end)
         downhill_angle(h, dx, small_angle, theta)
         surface_composition(layer1, layer2, R1, R2, phi1)
-        exchange_rates(theta, phi1, R1, R2, table, 0.5 * math.pi, lam, G1, G2)
+        fastest = exchange_rates(theta, phi1, R1, R2, table, 0.5 * math.pi, lam, G1, G2)
+        dt = land_on(t, min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt, fastest), dt_max),
+                     t_end)
         for i in range(n):
             q1[i] = G1[i] * dt * dx
             q2[i] = G2[i] * dt * dx
@@ -111,7 +112,7 @@ class Silo:
         Floor height at the cell centres (or a function of x); default flat.
     backend : {"numba", "fipy"}
     cfl, gamma_dt, dt_max : float
-        Step control: ``v dt/dx <= cfl``, ``gamma dt <= gamma_dt``,
+        Step control: ``v dt/dx <= cfl``, ``max(gamma, |M_aa|) dt <= gamma_dt``,
         ``gamma R dt/dx <= cfl``, ``dt <= dt_max``.
     """
 
@@ -284,12 +285,13 @@ class Silo:
         a1, a2, dirs = np.empty(n), np.empty(n), np.empty(n + 1)
         steps = 0
         while self.t < t_end and steps < max_steps:
-            dt = land_on(self.t, min(stable_dt(self.R1, self.R2, self.dx, mix.v, mix.gamma,
-                                               self.cfl, self.gamma_dt), self.dt_max), t_end)
             downhill_angle(self.h, self.dx, self.small_angle, theta)
             surface_composition(d.layer1, d.layer2, self.R1, self.R2, phi1)
-            exchange_rates(theta, phi1, self.R1, self.R2, self._table, _THETA_MAX, mix.lam,
-                           G1, G2)
+            fastest = exchange_rates(theta, phi1, self.R1, self.R2, self._table, _THETA_MAX,
+                                     mix.lam, G1, G2)
+            dt = land_on(self.t, min(stable_dt(self.R1, self.R2, self.dx, mix.v, mix.gamma,
+                                               self.cfl, self.gamma_dt, fastest),
+                                     self.dt_max), t_end)
             bad = exchange_all(G1 * dt * self.dx, G2 * dt * self.dx, self.t + dt,
                                d.layer_volume, *d.arrays(), a1, a2)
             if bad >= 0:

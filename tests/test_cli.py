@@ -145,16 +145,16 @@ def test_checkpoint_of_another_config_or_version_is_refused(tmp_path, small_conf
 
 def test_blow_up_stops_with_advice_and_keeps_a_good_checkpoint(tmp_path):
     path = tmp_path / "wild.toml"
-    # x0 = 60 gamma: collision rates far above gamma, so gamma dt = 0.1 is too long a step
-    body = SMALL.replace('preset = "stratification"', 'preset = "stratification"\nx0 = 60.0')
-    path.write_text(body)
+    # the largest steps the schema allows: a peak cell can lose more than it holds
+    path.write_text(SMALL.replace("frames = 5", "frames = 5\ncfl = 0.5\ngamma_dt = 0.5"))
     out = tmp_path / "out"
     res = cli("run", str(path), "--output", str(out), "--quiet")
     assert res.returncode == 1
-    assert "gamma_dt" in res.stderr and "Traceback" not in res.stderr
+    assert "lower cfl" in res.stderr and "gamma_dt" in res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
     state, meta = load_checkpoint(out / "checkpoint.npz")
     assert all(np.all(np.isfinite(state[k])) for k in ("h", "R1", "R2"))
-    assert state["R1"].min() >= 0
+    assert state["R1"].min() >= 0 and state["R2"].min() >= 0
 
 
 RESUME = """

@@ -112,6 +112,16 @@ def test_no_spike_at_the_wall_as_the_mesh_is_refined():
         assert spike < 0.05 * silo.dx
 
 
+def test_time_step_follows_the_exchange_rates():
+    """Collision rates 60 times gamma: the step shrinks to keep rate dt <= 0.1, no blow-up."""
+    mix = presets.stratification(x0=60.0)
+    silo = Silo(mix, 30.0, 60, 60.0, 60)
+    silo.advance(5.0)
+    assert silo.steps >= 0.9 * 5.0 * 60.0 / 0.1
+    assert abs(silo.mass_balance()["species1"]["relative_residual"]) < 1e-10
+    assert silo.R1.min() >= 0 and silo.R2.min() >= 0
+
+
 def test_surface_can_tilt_towards_the_pour_point():
     """A valley fills from both sides: grains roll uphill-facing faces away from the wall."""
     x = (np.arange(60) + 0.5) * 0.5

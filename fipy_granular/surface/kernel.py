@@ -45,11 +45,13 @@ def exchange_rates(theta, phi1, R1, R2, table, theta_max, lam, G1, G2):
     """Exchange rates ``Gamma_a`` (eq. canonical with percolation) per cell.
 
     ``table`` holds the six collision functions ``d1, x1, z1, d2, x2, z2`` on
-    equal steps of theta in [0, theta_max]; linear interpolation.
+    equal steps of theta in [0, theta_max]; linear interpolation.  Returns
+    the largest diagonal rate ``|M_aa|`` met (for the step size).
     """
     n = theta.shape[0]
     m = table.shape[1]
     step = theta_max / (m - 1)
+    fastest = 0.0
     for i in range(n):
         pos = min(max(theta[i], 0.0), theta_max) / step
         k = min(int(pos), m - 2)
@@ -65,8 +67,12 @@ def exchange_rates(theta, phi1, R1, R2, table, theta_max, lam, G1, G2):
         r = R1[i] + R2[i]
         e = math.exp(-lam * R1[i] / r) if (lam > 0.0 and r > 0.0) else 1.0
         r2e = R2[i] * e
-        G1[i] = (d1 * p1 - z1 * p2) * R1[i] + x2 * p1 * r2e
-        G2[i] = x1 * p2 * R1[i] + (d2 * p2 - z2 * p1) * r2e
+        m11 = d1 * p1 - z1 * p2
+        m22 = d2 * p2 - z2 * p1
+        G1[i] = m11 * R1[i] + x2 * p1 * r2e
+        G2[i] = x1 * p2 * R1[i] + m22 * r2e
+        fastest = max(fastest, abs(m11), abs(m22))
+    return fastest
 
 
 @njit(cache=True)
@@ -116,10 +122,12 @@ def update_surface(h, R1, R2, G1, G2, dt, dx, v, J1, J2, work):
 
 
 @njit(cache=True)
-def stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt):
-    """Largest step allowed: convection CFL, exchange ``gamma dt``, uphill motion of h.
+def stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt, fastest=0.0):
+    """Largest step allowed: convection CFL, exchange rates, uphill motion of h.
 
-    The exchange moves the surface uphill at speed ``gamma R`` (MODEL.md), so
+    ``rate dt <= gamma_dt`` with rate the larger of gamma and the fastest
+    diagonal exchange rate ``fastest`` (from :func:`exchange_rates`); the
+    exchange moves the surface uphill at speed ``gamma R`` (MODEL.md), so
     ``gamma max(R) dt / dx <= cfl`` as well.
     """
     rmax = 0.0
@@ -127,7 +135,7 @@ def stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt):
         r = R1[i] + R2[i]
         if r > rmax:
             rmax = r
-    dt = min(cfl * dx / v, gamma_dt / gamma)
+    dt = min(cfl * dx / v, gamma_dt / max(gamma, fastest))
     if rmax > 0.0:
         dt = min(dt, cfl * dx / (gamma * rmax))
     return dt
