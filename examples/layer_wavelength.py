@@ -6,6 +6,10 @@ changed at a time from the default (J = 1 v d, surface layer 1 d, lambda =
 maxima of phi_1 on the vertical line x = L/2 over the upper three quarters of
 the fill.  All lengths are in grain sizes d = v/gamma: the model has no other
 length, so "grain size" enters only through J/(v d), surface_layer/d and L/d.
+The grain-size row keeps the physical pour fixed - a silo 100 mm wide, the
+volume flux of J = 1 v d at d = 1 mm, gamma fixed so that v = gamma d, a surface
+layer of one grain - and changes d: L/d = 100/d and J/(v d) = 1/d^2; its
+wavelength is given in mm.
 
 Experiments (Makse et al., Nature 386, 379 (1997); Phys. Rev. E 58, 3357
 (1998)) find the wavelength growing linearly with the flux.  This model, as
@@ -26,7 +30,8 @@ HERE = Path(__file__).resolve().parent
 
 CASES = [("flux J", "J", [0.5, 1.0, 2.0]),
          ("surface layer / d", "surface_layer", [0.1, 0.25, 0.5, 1.0, 2.0]),
-         ("lambda", "lam", [8.0, 12.0, 20.0])]
+         ("lambda", "lam", [8.0, 12.0, 20.0]),
+         ("grain size d (mm)", "d", [0.7, 1.0, 1.4])]
 
 
 def run(output=HERE / "figures", cases=CASES):
@@ -38,9 +43,16 @@ def run(output=HERE / "figures", cases=CASES):
             mix = fg.presets.stratification(**({"lam": value} if knob == "lam" else {}))
             feed = (value / 2, value / 2) if knob == "J" else (0.5, 0.5)
             layer = value if knob == "surface_layer" else None
-            lay = stratification_metrics(fill(mix, feed=feed, surface_layer=layer))
+            length, scale = 100.0, 1.0
+            if knob == "d":  # fixed physical pour, grains of size value (mm)
+                length, scale = 100.0 / value, value
+                feed = (0.5 / value**2, 0.5 / value**2)
+            silo = fill(mix, length=length, nx=int(round(2 * length)), feed=feed,
+                        surface_layer=layer)
+            lay = stratification_metrics(silo)
             rows.append(dict(knob=label, value=value, layer_pairs=lay["count"],
-                             wavelength=round(lay["wavelength"], 3), swing=round(lay["swing"], 3)))
+                             wavelength=round(lay["wavelength"] * scale, 3),
+                             swing=round(lay["swing"], 3)))
     with open(output / "layer_wavelength.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
@@ -58,7 +70,7 @@ def run(output=HERE / "figures", cases=CASES):
                     label="linear in flux (experiments)")
             ax.legend(fontsize=8)
         ax.set_xlabel(label)
-    axes[0].set_ylabel("layer wavelength / d")
+    axes[0].set_ylabel("layer wavelength / d  (last panel: mm)")
     fig.suptitle("stratification: layer wavelength at x = L/2", fontsize=10)
     fig.tight_layout()
     fig.savefig(output / "layer_wavelength.png", dpi=100)
