@@ -119,3 +119,23 @@ def test_interrupted_sweep_rerun_completes_only_the_missing_cases(tmp_path, how)
     assert len(_finished(out)) == 6
     for c, stamp in stamps.items():  # finished cases were not run again
         assert (out / "cases" / c / "metrics.json").stat().st_mtime_ns == stamp
+
+
+def test_cli_connects_to_an_existing_scheduler(tmp_path):
+    """`--scheduler ADDRESS`: the cases run on a cluster started elsewhere."""
+    from dask.distributed import LocalCluster
+    path = tmp_path / "s.toml"
+    path.write_text('[base]\nmixture = { preset = "case-b" }\nsilo = { length = 20.0, nx = 40 }\n'
+                    'run = { rise = 4.0, frames = 2 }\n[axes]\n"feed.J1" = [0.3, 0.5]\n')
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        res = subprocess.run([sys.executable, "-m", "fipy_granular", "sweep", str(path),
+                              "--output", str(tmp_path / "o"), "--scheduler",
+                              cluster.scheduler_address, "--quiet"],
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr
+        # the CLI did not close a cluster it does not own
+        from dask.distributed import Client
+        with Client(cluster.scheduler_address) as client:
+            assert len(client.scheduler_info()["workers"]) == 1
+    assert len(list((tmp_path / "o" / "cases").glob("*/metrics.json"))) == 2
