@@ -231,7 +231,7 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
     """
     spec = load_sweep(spec)
     cases = expand_cases(spec)
-    resolved = [resolve(raw) if _valid(raw) else None for _, raw in cases]
+    resolved = [_resolved_or_none(raw) for _, raw in cases]
     ids = [config_hash(cfg)[:12] if cfg is not None else f"invalid-{k:04d}"
            for k, cfg in enumerate(resolved)]
     out = Path(output)
@@ -282,12 +282,12 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
     return ds
 
 
-def _valid(raw):
+def _resolved_or_none(raw):
+    """The resolved config of a case, or None if it is invalid (the case will fail)."""
     try:
-        resolve(raw)
-        return True
+        return resolve(raw)
     except ConfigError:
-        return False
+        return None
 
 
 class _CaseProgress:

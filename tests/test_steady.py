@@ -143,3 +143,15 @@ def test_bad_input():
         fg.steady_fill(mix, -1, 0.5)
     with pytest.raises(ParameterError, match=r"^x = "):
         fg.steady_fill(mix, L, 0.5, x=[1.0, 200.0])
+
+
+def test_power_law_when_species_2_vanishes_at_the_wall():
+    """Case D (xi_12 < 0): R_2/R -> 0 at the wall and ln(R_1/R_2) has slope eta < 0 there."""
+    mix = presets.case_d()
+    eta = fg.power_law_exponent(mix)
+    assert eta < 0
+    p = fg.steady_fill(mix, L, 0.5, x=L * np.logspace(-40, 0, 2001), exact=False)
+    assert p.R2[0] / p.R[0] < 1e-3
+    slope = np.gradient(np.log(p.R1 / p.R2), np.log(p.x))
+    deep = p.R2 / p.R < 1e-3
+    assert np.all(np.abs(slope[deep] / eta - 1) < 0.01)
