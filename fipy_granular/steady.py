@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 from scipy.special import expit
 
@@ -60,6 +61,42 @@ class SteadyProfile:
 
 
 # ---------------------------------------------------------------- local balance
+@njit(cache=True)
+def _fixed_point(t11, t22, t12, t21, g, x0, dx, lam, f, fc, u, r, tol, maxiter, theta):
+    """The canonical steady balance point by point (see :func:`_balance_canonical`).
+
+    ``r`` holds the starting guesses and receives the solutions; returns the
+    index of a point that did not converge, or -1.
+    """
+    for i in range(f.shape[0]):
+        e = math.exp(-lam * f[i]) if lam > 0.0 else 1.0
+        G = fc[i] * e
+        S = f[i] + G
+        ri = r[i]
+        done = False
+        for _ in range(maxiter):
+            p = f[i] * (1.0 + fc[i] * ri)
+            q = fc[i] * (1.0 - f[i] * ri)
+            th1 = t11 + (t12 - t11) * q
+            th2 = t22 + (t21 - t22) * p
+            th = (th1 * f[i] + th2 * G - u[i]) / S
+            x1_lin = 0.5 * g * (th - t11) + x0
+            x1 = max(x1_lin, 0.0)
+            x2 = max(x1_lin - dx, 0.0)
+            D = x1 * f[i] + x2 * G + g * u[i]
+            r_new = (x1 - x2 * e + g * (th1 - th2) * e / S + g * u[i] * (1.0 - e) / S) / D
+            converged = abs(r_new - ri) <= tol * (1.0 + abs(r_new))
+            ri = r_new
+            theta[i] = th
+            if converged:
+                done = True
+                break
+        if not done:
+            return i
+        r[i] = ri
+    return -1
+
+
 def _balance_canonical(mix, f, fc, u, tol=1e-14, maxiter=200, r0=0.0):
     """Solve the steady balance at each point for a canonical mixture.
 
@@ -69,27 +106,17 @@ def _balance_canonical(mix, f, fc, u, tol=1e-14, maxiter=200, r0=0.0):
     ``x_a(theta)`` depend weakly on phi, so a fixed point converges fast;
     ``r0`` is the starting guess (the previous point's r along an integration).
     """
+    f, fc, u, r = (np.array(a, dtype=float) for a in np.broadcast_arrays(f, fc, u, r0))
+    shape = f.shape
+    f, fc, u, r = (np.ascontiguousarray(a.ravel()) for a in (f, fc, u, r))
+    theta = np.empty_like(f)
     t11, t22, t12, t21 = mix.angles
-    g, x0, dx, lam = mix.gamma, mix.x0, mix.dx12, mix.lam
-    e = np.exp(-lam * f) if lam else 1.0
-    G = fc * e
-    S = f + G
-    r = r0
-    for _ in range(maxiter):
-        p = f * (1.0 + fc * r)
-        q = fc * (1.0 - f * r)
-        th1 = t11 + (t12 - t11) * q
-        th2 = t22 + (t21 - t22) * p
-        theta = (th1 * f + th2 * G - u) / S
-        x1_lin = 0.5 * g * (theta - t11) + x0
-        x1 = np.maximum(x1_lin, 0.0)
-        x2 = np.maximum(x1_lin - dx, 0.0)
-        D = x1 * f + x2 * G + g * u
-        r_new = (x1 - x2 * e + g * (th1 - th2) * e / S + g * u * (1.0 - e) / S) / D
-        if np.all(np.abs(r_new - r) <= tol * (1.0 + np.abs(r_new))):
-            return theta, r_new
-        r = r_new
-    raise RuntimeError("steady balance did not converge (canonical fixed point)")
+    bad = _fixed_point(t11, t22, t12, t21, mix.gamma, mix.x0, mix.dx12, mix.lam, f, fc, u, r,
+                       tol, maxiter, theta)
+    if bad >= 0:
+        raise RuntimeError(f"steady balance did not converge at point {bad} (canonical "
+                           "fixed point)")
+    return theta.reshape(shape), r.reshape(shape)
 
 
 def _balance_general(mix, f, fc, u, tol=1e-13, maxiter=60):
@@ -195,13 +222,23 @@ def steady_fill(mixture, length, feed_fraction, x=None, exact=True, flux=1.0, po
     if 0.0 < f0 < 1.0:
         y0 = math.log(f0) - math.log1p(-f0)
 
-        last = [0.0]  # warm start: successive evaluations are close
+        if mixture.kind == "canonical":
+            # one point at a time straight into the compiled fixed point; the
+            # previous solution is the next guess (successive points are close)
+            t11, t22, t12, t21 = mixture.angles
+            args = (t11, t22, t12, t21, g, mixture.x0, mixture.dx12, mixture.lam)
+            buf = np.zeros((5, 1))
 
-        def rhs(si, y):
-            fi = expit(y[0])
-            _, r = _balance(mixture, fi, expit(-y[0]), u_of(math.exp(si)), r0=last[0])
-            last[0] = float(np.asarray(r).ravel()[0])
-            return [last[0]]
+            def rhs(si, y):
+                buf[0, 0], buf[1, 0] = expit(y[0]), expit(-y[0])
+                buf[2, 0] = v / (g * math.exp(si)) if exact else 0.0
+                if _fixed_point(*args, buf[0], buf[1], buf[2], buf[3], 1e-14, 200, buf[4]) >= 0:
+                    raise RuntimeError("steady balance did not converge (canonical fixed point)")
+                return [buf[3, 0]]
+        else:
+            def rhs(si, y):
+                _, r = _balance(mixture, expit(y[0]), expit(-y[0]), u_of(math.exp(si)))
+                return [float(np.asarray(r).ravel()[0])]
 
         s_end = min(s[0], math.log(length))
         if s_end < math.log(length):
