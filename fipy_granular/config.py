@@ -79,6 +79,7 @@ SCHEMA = {
         "duration": (float, None, "1/gamma: simulated time to run (overrides rise)"),
         "frames": (int, 40, "number of output frames (ParaView series, checkpoints)"),
         "vtk": (bool, True, "write the ParaView series"),
+        "pictures": (bool, True, "write deposit.png and profiles.png at the end"),
         "checkpoint_seconds": (float, 30.0, "wall-clock seconds between checkpoints (taken at "
                                             "frames; 0: at every frame)"),
         "cfl": (float, 0.2, "convection CFL number v dt/dx"),

@@ -4,7 +4,8 @@ The directory receives ``config.toml`` (the fully resolved config that
 reproduces the run), the ParaView series, ``checkpoint.npz`` (rewritten
 atomically at a frame once ``run.checkpoint_seconds`` of wall time have
 passed since the last one, and on SIGINT/SIGTERM), and at the end
-``metrics.json``, ``deposit.png`` and ``profiles.png``.  Everything is
+``metrics.json``, ``deposit.png`` and ``profiles.png`` (unless ``run.pictures``
+is false).  Everything is
 checked before anything is written.
 """
 
@@ -208,9 +209,10 @@ def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet
     m = _meta(cfg, silo, True, frames)
     m["frame_means"] = frame_means
     save_checkpoint(out / "checkpoint.npz", silo.state(), m)
-    from .plotting import deposit_figure, profiles_figure
-    deposit_figure(silo, out / "deposit.png")
-    profiles_figure(silo, out / "profiles.png")
+    if cfg["run"]["pictures"]:
+        from .plotting import deposit_figure, profiles_figure
+        deposit_figure(silo, out / "deposit.png")
+        profiles_figure(silo, out / "profiles.png")
     atomic_write_text(out / "metrics.json", json.dumps(result, indent=2, default=float) + "\n")
     return result
 

@@ -57,6 +57,14 @@ def test_run_writes_everything_a_user_needs(tmp_path, small_config):
     assert m2["mass_balance"] == m["mass_balance"] and m2["layers"] == m["layers"]
 
 
+def test_pictures_can_be_left_out(tmp_path, small_config):
+    path = tmp_path / "np.toml"
+    path.write_text(small_config.read_text().replace("frames = 5", "frames = 5\npictures = false"))
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--output", str(out), "--quiet"]) == 0
+    assert (out / "metrics.json").exists() and not (out / "deposit.png").exists()
+
+
 def test_info_init_presets_help(tmp_path, small_config, capsys):
     out = tmp_path / "out"
     main(["run", str(small_config), "--output", str(out), "--quiet"])
