@@ -175,15 +175,15 @@ def _get(metrics, path):
     return math.nan if value is None else value
 
 
-def _summary(spec, cases, results, ids):
+def _summary(spec, cases, results, ids, resolved):
     import pandas as pd
     rows = []
-    for (values, raw), res, cid in zip(cases, results, ids):
+    for (values, _), res, cid, cfg in zip(cases, results, ids, resolved):
         row = dict(case=cid, **values, status=res["status"], error=res["error"])
         m = res["metrics"]
         for col in SUMMARY_COLUMNS:
             row[col] = math.nan if m is None else _get(m, col)
-        length = resolve(raw)["silo"]["length"] if m is not None else None
+        length = cfg["silo"]["length"] if cfg is not None else None
         row["regime"] = classify_regime(m, length=length)
         rows.append(row)
     table = pd.DataFrame(rows)
@@ -273,7 +273,7 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
         bar.close()
         done = [r if r is not None else dict(status="not run", metrics=None, error="")
                 for r in results]
-        table, ds = _summary(spec, cases, done, ids)
+        table, ds = _summary(spec, cases, done, ids, resolved)
         _write_summary(out, table, ds)
         if own_client is not None:
             own_client.close()

@@ -78,7 +78,9 @@ def test_info_init_presets_help(tmp_path, small_config, capsys):
     assert main(["init", str(example)]) == 0
     cfg = config_mod.load(example)  # the example is a valid config: the built-in default
     assert cfg == config_mod.resolve({})
-    assert "# degrees" in example.read_text() or "degrees" in example.read_text()
+    text = example.read_text()  # units stand next to the keys
+    assert "theta11 = 32.0  # degrees: repose angle of pure species 1" in text
+    assert "length = 100.0  # grain sizes" in text
     for cmd in ("run", "init", "presets", "info", "steady"):
         assert main([cmd, "--help"]) == 0
     assert "usage" in capsys.readouterr().out
