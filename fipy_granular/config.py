@@ -38,8 +38,7 @@ def _meshes_dir():
 MESHES = _meshes_dir()
 
 
-class ConfigError(ValueError):
-    """An invalid config: the message names the key and its value, on one line."""
+from .errors import ConfigError  # noqa: E402 (re-exported)
 
 
 # section -> key -> (type, default, unit and meaning)

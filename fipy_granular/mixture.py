@@ -25,8 +25,7 @@ __all__ = ["Mixture", "ParameterError", "COLLISION_NAMES"]
 COLLISION_NAMES = ("d1", "x1", "z1", "d2", "x2", "z2")
 
 
-class ParameterError(ValueError):
-    """A parameter out of its range; the message names it and its value."""
+from .errors import ParameterError  # noqa: E402 (re-exported: the historical home)
 
 
 def _check_finite(name, value):

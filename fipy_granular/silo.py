@@ -34,8 +34,7 @@ OK, PAUSED, FULL, BROKEN = 0, 1, 2, 3
 _THETA_MAX = 0.5 * math.pi
 
 
-class SimulationError(RuntimeError):
-    """The state turned non-finite or negative, or the silo overflowed."""
+from .errors import SimulationError  # noqa: E402 (re-exported)
 
 
 @njit(cache=True)

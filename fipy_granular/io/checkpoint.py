@@ -9,8 +9,7 @@ import numpy as np
 __all__ = ["save_checkpoint", "load_checkpoint", "CheckpointError"]
 
 
-class CheckpointError(RuntimeError):
-    """A checkpoint that cannot be used for this run; the message says why."""
+from ..errors import CheckpointError  # noqa: E402 (re-exported)
 
 
 def save_checkpoint(path, state, meta):
