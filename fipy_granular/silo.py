@@ -11,10 +11,17 @@ Each step (explicit, MODEL.md numerical facts):
 
 The step obeys the convection CFL number, the exchange rates (``rate dt <=
 gamma_dt``, rate at least gamma) and the uphill motion of the surface (:func:`~fipy_granular.surface.kernel.stable_dt`), and lands
-exactly on the times at which output is due.  ``backend="numba"`` runs the
-loop compiled; ``backend="fipy"`` advances the conservation laws with FiPy
-terms (:class:`~fipy_granular.surface.fipy_flow.FipySurface`) - the same
+exactly on the times at which output is due.  Steps 1 and 2 and the step
+size are one compiled function (``_begin_step``) that both backends call;
+they differ only in step 3: ``backend="numba"`` runs the whole loop compiled
+(:func:`~fipy_granular.surface.kernel.update_surface`); ``backend="fipy"``
+advances the conservation laws with FiPy terms
+(:class:`~fipy_granular.surface.fipy_flow.FipySurface`) - the same
 discretisation, one solve per variable and step, for reference and tests.
+
+:meth:`Silo.advance` only evolves the state to a given time; output times,
+writers, checkpoints and stops belong to the
+:class:`~fipy_granular.controller.Controller`.
 """
 
 import math
@@ -24,17 +31,61 @@ import numpy as np
 from numba import njit
 
 from .deposit import Deposit, exchange_all, surface_composition
-from .mixture import Mixture, ParameterError, _check_finite, _check_positive, check_fraction
+from .errors import CheckpointError, ParameterError, SimulationError
+from .mixture import Mixture, _check_finite, _check_positive
 from .surface.kernel import (downhill_angle, exchange_rates, face_directions, land_on,
                              stable_dt, update_surface)
 
-__all__ = ["Silo", "SimulationError"]
+__all__ = ["Silo", "SimulationError", "fill_duration"]
 
 OK, PAUSED, FULL, BROKEN = 0, 1, 2, 3
 _THETA_MAX = 0.5 * math.pi
 
 
-from .errors import SimulationError  # noqa: E402 (re-exported)
+@njit(cache=True)
+def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, top,
+                table, lam, dx, v, gamma, cfl, gamma_dt, dt_max, small_angle, layer_volume,
+                t, t_end, theta, phi1, G1, G2, q1, q2):
+    """Everything of a step but the update: angle, composition, rates, step size, settling.
+
+    The one step sequence of both backends (they differ only in the update
+    that follows): the upwinded downhill angle, the surface composition the
+    exchange sees, the exchange rates ``Gamma_a`` (eq. canonical with
+    percolation), the stable step landing on ``t_end``, and the settling of
+    the exchanged volumes with the deposit (which may lay or pick up less
+    than proposed).  On return ``G1, G2`` hold the rates actually carried out.
+
+    Returns
+    -------
+    (float, int)
+        The step ``dt`` and the index of a column that overflowed the silo
+        (or -1).
+    """
+    n = h.shape[0]
+    downhill_angle(h, dx, small_angle, theta)
+    surface_composition(layer1, layer2, R1, R2, phi1)
+    fastest = exchange_rates(theta, phi1, R1, R2, table, _THETA_MAX, lam, G1, G2)
+    dt = land_on(t, min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt, fastest), dt_max), t_end)
+    for i in range(n):
+        q1[i] = G1[i] * dt * dx
+        q2[i] = G2[i] * dt * dx
+    bad = exchange_all(q1, q2, t + dt, layer_volume, layer1, layer2, layert,
+                       vol1, vol2, tsum, cap, colvol, top, G1, G2)
+    for i in range(n):
+        G1[i] = G1[i] / (dt * dx)
+        G2[i] = G2[i] / (dt * dx)
+    return dt, bad
+
+
+@njit(cache=True)
+def _end_step(h, R1, R2, t, dt, t_end):
+    """The time after a step (exactly ``t_end`` when it lands), and the first broken cell or -1."""
+    t_new = t_end if t + dt >= t_end else t + dt
+    for i in range(h.shape[0]):
+        if not (math.isfinite(h[i]) and R1[i] >= -1e-12 and R2[i] >= -1e-12
+                and math.isfinite(R1[i]) and math.isfinite(R2[i])):
+            return t_new, i
+    return t_new, -1
 
 
 @njit(cache=True)
@@ -49,34 +100,68 @@ def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, t
     G2 = np.empty(n)
     q1 = np.empty(n)
     q2 = np.empty(n)
-    a1 = np.empty(n)
-    a2 = np.empty(n)
     work = np.empty(2 * (n + 1))
     steps = 0
     while t < t_end and steps < max_steps:
-        downhill_angle(h, dx, small_angle, theta)
-        surface_composition(layer1, layer2, R1, R2, phi1)
-        fastest = exchange_rates(theta, phi1, R1, R2, table, 0.5 * math.pi, lam, G1, G2)
-        dt = land_on(t, min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt, fastest), dt_max),
-                     t_end)
-        for i in range(n):
-            q1[i] = G1[i] * dt * dx
-            q2[i] = G2[i] * dt * dx
-        bad = exchange_all(q1, q2, t + dt, layer_volume, layer1, layer2, layert,
-                           vol1, vol2, tsum, cap, colvol, top, a1, a2)
+        dt, bad = _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol,
+                              top, table, lam, dx, v, gamma, cfl, gamma_dt, dt_max, small_angle,
+                              layer_volume, t, t_end, theta, phi1, G1, G2, q1, q2)
         if bad >= 0:
             return t, steps, FULL, bad
-        for i in range(n):
-            G1[i] = a1[i] / (dt * dx)
-            G2[i] = a2[i] / (dt * dx)
         update_surface(h, R1, R2, G1, G2, dt, dx, v, J1, J2, work)
-        t = t_end if t + dt >= t_end else t + dt
+        t, bad = _end_step(h, R1, R2, t, dt, t_end)
         steps += 1
-        for i in range(n):
-            if not (math.isfinite(h[i]) and R1[i] >= -1e-12 and R2[i] >= -1e-12
-                    and math.isfinite(R1[i]) and math.isfinite(R2[i])):
-                return t, steps, BROKEN, i
+        if bad >= 0:
+            return t, steps, BROKEN, bad
     return t, steps, (OK if t >= t_end else PAUSED), -1
+
+
+def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000):
+    """Time to pour until the surface has risen ``rise`` over a heap resting on the wall.
+
+    The poured area is the area between the initial surface and the heap
+    line at the mean repose angle ``(theta11 + theta22) / 2`` rising from the
+    wall's foot (where the heap's toe reaches the wall), plus ``rise L``; the
+    duration is that area over the influx ``J_1 + J_2``.  For an empty flat
+    silo this is ``(tan(theta) L^2 / 2 + rise L) / J`` (about
+    ``(0.45 L^2 + rise L) / J`` for the presets).  Approximate: the real heap
+    is not straight.
+
+    Parameters
+    ----------
+    mixture : Mixture
+    length, rise : float
+        Width L of the silo and the rise wanted (lengths).
+    feed : (float, float)
+        Influx ``(J_1, J_2)``.
+    floor, initial : callable or array_like, optional
+        Floor height and initial surface as functions of x (or values on
+        ``nx`` equal cells); default a flat empty silo.
+    nx : int
+        Cells of the quadrature.
+
+    Returns
+    -------
+    float
+        The duration (time).
+    """
+    length = _check_positive("length", length)
+    rise = _check_finite("rise", rise)
+    J = sum(float(j) for j in feed)
+    if not J > 0:
+        raise ParameterError(f"feed = {feed!r}: J1 + J2 must be > 0")
+    x = (np.arange(nx) + 0.5) * length / nx
+
+    def on_cells(value, default):
+        if value is None:
+            return np.full(nx, default)
+        return np.asarray(value(x) if callable(value) else value, dtype=float) * np.ones(nx)
+    b = on_cells(floor, 0.0)
+    h0 = np.maximum(on_cells(initial, 0.0), b)
+    t11, t22, _, _ = mixture.angles
+    heap = np.maximum(b, b[0] + math.tan(0.5 * (t11 + t22)) * x)
+    area = max(float(np.sum(heap - h0)) * length / nx, 0.0)
+    return (area + rise * length) / J
 
 
 class Silo:
@@ -232,6 +317,26 @@ class Silo:
                     t=self.t, steps=self.steps, **self.deposit.state())
 
     def restore(self, state):
+        """Take a state from :meth:`state` (a checkpoint); checked against :meth:`state_spec`.
+
+        Raises :class:`~fipy_granular.errors.CheckpointError` when the state
+        does not fit this silo or does not hang together (the volumes of a
+        column against its cells, the surface against the deposit).
+        """
+        _check_state(state, self.state_spec())
+        d = self.deposit
+        v1, v2 = np.asarray(state["vol1"]), np.asarray(state["vol2"])
+        tol = 1e-9 * d.dx * d.dy
+        if np.any(v1 + v2 > d.cap + tol):
+            raise CheckpointError("checkpoint: cell volumes exceed the cells' capacity")
+        if not np.allclose((v1 + v2).sum(axis=0), state["colvol"], rtol=1e-9,
+                           atol=1e-9 * d.dx * d.dy):
+            raise CheckpointError("checkpoint: column volumes do not add up (colvol)")
+        if np.any(state["layer1"] + state["layer2"] > d.layer_volume * (1 + 1e-9) + tol):
+            raise CheckpointError("checkpoint: surface layers thicker than surface_layer")
+        surface = d.floor + (state["colvol"] + state["layer1"] + state["layer2"]) / d.dx
+        if not np.allclose(state["h"], surface, rtol=1e-9, atol=1e-9 * d.dy):
+            raise CheckpointError("checkpoint: the surface h does not match the deposit")
         self.h[...] = state["h"]
         self.R1[...] = state["R1"]
         self.R2[...] = state["R2"]
@@ -280,39 +385,34 @@ class Silo:
             self._fipy = FipySurface(self.nx, self.dx, self.mixture.v, self.feed[0],
                                      self.feed[1], self.h, self.R1, self.R2)
         fs, d, mix, n = self._fipy, self.deposit, self.mixture, self.nx
-        theta, phi1, G1, G2 = (np.empty(n) for _ in range(4))
-        a1, a2, dirs = np.empty(n), np.empty(n), np.empty(n + 1)
+        theta, phi1, G1, G2, q1, q2 = (np.empty(n) for _ in range(6))
+        dirs = np.empty(n + 1)
         steps = 0
         while self.t < t_end and steps < max_steps:
-            downhill_angle(self.h, self.dx, self.small_angle, theta)
-            surface_composition(d.layer1, d.layer2, self.R1, self.R2, phi1)
-            fastest = exchange_rates(theta, phi1, self.R1, self.R2, self._table, _THETA_MAX,
-                                     mix.lam, G1, G2)
-            dt = land_on(self.t, min(stable_dt(self.R1, self.R2, self.dx, mix.v, mix.gamma,
-                                               self.cfl, self.gamma_dt, fastest),
-                                     self.dt_max), t_end)
-            bad = exchange_all(G1 * dt * self.dx, G2 * dt * self.dx, self.t + dt,
-                               d.layer_volume, *d.arrays(), a1, a2)
+            dt, bad = _begin_step(self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam,
+                                  self.dx, mix.v, mix.gamma, self.cfl, self.gamma_dt,
+                                  self.dt_max, self.small_angle, d.layer_volume, self.t, t_end,
+                                  theta, phi1, G1, G2, q1, q2)
             if bad >= 0:
                 self._raise_on(FULL, bad)
             face_directions(self.h, dirs)
-            fs.step(dirs, a1 / (dt * self.dx), a2 / (dt * self.dx), dt)
+            fs.step(dirs, G1, G2, dt)
             self.h[...], self.R1[...], self.R2[...] = fs.values()
-            self.t = t_end if self.t + dt >= t_end else self.t + dt
+            self.t, bad = _end_step(self.h, self.R1, self.R2, self.t, dt, t_end)
             self.steps += 1
             steps += 1
-            if not (np.all(np.isfinite(self.h)) and self.R1.min() >= -1e-12
-                    and self.R2.min() >= -1e-12):
-                self._raise_on(BROKEN, int(np.argmin(np.minimum(self.R1, self.R2))))
+            if bad >= 0:
+                self._raise_on(BROKEN, bad)
         return steps
 
-    def run(self, until, output=None, every=None, progress=None, on_frame=None,
-            chunk_steps=5000):
+    def run(self, until, output=None, every=None, progress=None, on_frame=None):
         """Fill until time ``until``, writing a ParaView series every ``every`` of time.
 
         Frames fall at whole multiples of ``every`` (and at ``until``), so a
         run resumed from any saved state takes exactly the steps the
-        uninterrupted run takes.
+        uninterrupted run takes.  Time is owned by a
+        :class:`~fipy_granular.controller.Controller`; this is a short way to
+        drive one (``fipy-granular run`` adds checkpoints and signals).
 
         Parameters
         ----------
@@ -323,39 +423,76 @@ class Silo:
         every : float, optional
             Interval of simulated time between frames (default ``until / 20``).
         progress : callable, optional
-            Called as ``progress(silo)`` after each chunk of at most
-            ``chunk_steps`` steps; it may raise to stop the run between steps.
+            Called as ``progress(silo)`` between chunks of steps (about four
+            times a second).
         on_frame : callable, optional
-            Called as ``on_frame(silo)`` at each frame (after the writers).
+            Called as ``on_frame(silo)`` at each frame after the start (after
+            the writers).
 
         Returns
         -------
         Silo
             ``self``, for chaining.
         """
+        from .controller import Controller, frame_times
         until = _check_finite("until", until)
         if until < self.t:
             raise ParameterError(f"until = {until!r}: before the current time {self.t:g}")
         every = until / 20 if every is None else _check_positive("every", every)
-        writer = None
+        times = frame_times(until, every=every, start=self.t)
+        ctl = Controller(self, times)
         if output is not None:
             from .io.vtk import VTKSeries
             writer = VTKSeries(output)
-            if not writer.frames or self.t == 0.0:
-                writer.write(self)
-        k = math.floor(self.t / every * (1 + 1e-12)) + 1
-        while self.t < until:
-            target = min(k * every, until)
-            while self.t < target:
-                self.advance(target, max_steps=chunk_steps)
-                if progress is not None:
-                    progress(self)
-            if writer is not None:
-                writer.write(self)
-            if on_frame is not None:
-                on_frame(self)
-            k += 1
+            ctl.add_frame_handler(lambda silo, k: writer.write(silo))
+        if on_frame is not None:
+            ctl.add_frame_handler(lambda silo, k: on_frame(silo) if k > 0 else None)
+        if progress is not None:
+            ctl.add_wall_handler(progress, 0.0)
+        ctl.run()
         return self
+
+    # ------------------------------------------------------------ checkpoints
+    @property
+    def cells(self):
+        """Cells a step updates (the surface mesh), for sizing chunks of steps."""
+        return self.nx
+
+    def state_spec(self):
+        """What a checkpoint of this silo must hold: ``name -> (shape, kind, low, high)``.
+
+        Checked before any compiled code touches a restored state: shapes,
+        dtypes (``"f"`` float64, ``"i"`` int64), finiteness and bounds (the
+        column tops index the deposit rows).
+        """
+        n, ny = self.nx, self.ny
+        spec = dict(h=((n,), "f", None, None), R1=((n,), "f", 0.0, None),
+                    R2=((n,), "f", 0.0, None), t=((), "f", 0.0, None), steps=((), "i", 0, None))
+        for k in ("vol1", "vol2", "tsum"):
+            spec[k] = ((ny, n), "f", 0.0, None)
+        for k in ("colvol", "layer1", "layer2", "layert"):
+            spec[k] = ((n,), "f", 0.0, None)
+        spec["top"] = ((n,), "i", 0, ny)
+        return spec
+
+def _check_state(state, spec):
+    """Shapes, dtypes, finiteness and bounds of a state dict against a spec; CheckpointError."""
+    missing = [k for k in spec if k not in state]
+    if missing:
+        raise CheckpointError(f"checkpoint: {missing[0]!r} is missing")
+    for name, (shape, kind, lo, hi) in spec.items():
+        arr = np.asarray(state[name])
+        if arr.shape != shape:
+            raise CheckpointError(f"checkpoint: {name!r} has shape {arr.shape}, expected {shape}")
+        if arr.dtype.kind not in (("f",) if kind == "f" else ("i", "u")):
+            raise CheckpointError(f"checkpoint: {name!r} has dtype {arr.dtype}, expected "
+                                  f"{'float64' if kind == 'f' else 'int64'}")
+        if kind == "f" and not np.all(np.isfinite(arr)):
+            raise CheckpointError(f"checkpoint: {name!r} holds non-finite values")
+        if lo is not None and arr.size and arr.min() < lo:
+            raise CheckpointError(f"checkpoint: {name!r} has values below {lo}")
+        if hi is not None and arr.size and arr.max() > hi:
+            raise CheckpointError(f"checkpoint: {name!r} has values above {hi}")
 
 
 def _check_count(name, value, minimum):
