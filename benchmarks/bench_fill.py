@@ -19,9 +19,10 @@ import fipy_granular as fg
 
 def default_run():
     L = 100.0
-    silo = fg.Silo(fg.presets.stratification(), L, 200, 170.0, 340, feed=(0.5, 0.5))
+    mix = fg.presets.stratification()
+    silo = fg.Silo(mix, L, 200, 170.0, 340, feed=(0.5, 0.5))
     t0 = time.perf_counter()
-    silo.advance((0.45 * L * L + 50.0 * L) / 1.0)
+    silo.advance(fg.fill_duration(mix, L, 50.0, silo.feed))
     return time.perf_counter() - t0, silo
 
 

@@ -6,6 +6,9 @@ granular mixtures III".  The public namespace:
 - :class:`Mixture` and :mod:`presets` - the collision matrix and the paper's cases;
 - :func:`steady_fill`, :func:`power_law_exponent` - the steady filling of a silo;
 - :class:`Silo` - time-dependent filling, the deposit in the cross-section;
+  :func:`fill_duration` - how long a pour takes to raise the surface;
+- :class:`Controller` - the one owner of time (frames, checkpoints, stops) that
+  drives any model;
 - :func:`layers`, :func:`segregation_front` - reading a deposit;
 - :func:`load_config`, :func:`resolve_config`, :func:`run_job` - configured runs, as
   ``fipy-granular run`` does them;
@@ -21,13 +24,15 @@ from .config import load as load_config
 from .config import resolve as resolve_config
 from .job import run_job
 from .mixture import Mixture, ParameterError
-from .silo import Silo, SimulationError
+from .controller import Controller, frame_times
+from .silo import Silo, SimulationError, fill_duration
 from .sweep import sweep
 from .steady import (SteadyProfile, fit_power_law, local_exponent, minimal_model_profile,
                      power_law_exponent, steady_fill)
 
 
-__all__ = ["Mixture", "ParameterError", "presets", "Silo", "SimulationError", "layers",
+__all__ = ["Mixture", "ParameterError", "presets", "Silo", "SimulationError", "fill_duration",
+           "Controller", "frame_times", "layers",
            "segregation_front", "ConfigError", "load_config", "resolve_config", "run_job", "sweep",
            "SteadyProfile", "steady_fill",
            "power_law_exponent", "fit_power_law", "local_exponent", "minimal_model_profile",

@@ -8,7 +8,7 @@ solver only evolves the state to a given time) and Dedalus' output handlers
 - ``advance(t_end, max_steps)``: step towards ``t_end``, landing on it
   exactly, taking at most ``max_steps`` steps; returns the steps taken and
   raises :class:`~fipy_granular.errors.SimulationError` when the state breaks;
-- ``cells``: the number of cells a step updates (sizes the first chunk).
+- ``cells`` (optional): the number of cells a step updates.
 
 Pausing after any number of steps must not change the steps a model takes
 (each step depends only on the state and on ``t_end``), so a run that is
@@ -80,7 +80,8 @@ class Controller:
         Wall time of one chunk of steps between two looks at the handlers and
         the stop flag.
     clock : callable
-        Wall clock (``time.monotonic``); tests may give their own.
+        Wall clock for the cadences and the chunk sizes (``time.monotonic``);
+        tests may give their own.
     """
 
     def __init__(self, model, times, frames_done=0, chunk_seconds=0.25, clock=time.monotonic):
@@ -95,6 +96,7 @@ class Controller:
         self.wall_handlers = []  # [wall_dt, fn, last_call]
         self.stop_reason = None
         self._seconds_per_step = None
+        self._last_chunk = 1
 
     @property
     def until(self):
@@ -130,10 +132,11 @@ class Controller:
                 entry[2] = self.clock()
 
     def _chunk_steps(self):
+        """One step first; then as many as fill ``chunk_seconds``, growing at most 16-fold."""
         if self._seconds_per_step is None:
-            # first chunk: about two million cell-steps, at least one step
-            return max(1, int(2e6 / max(getattr(self.model, "cells", 1), 1)))
-        return max(1, int(self.chunk_seconds / max(self._seconds_per_step, 1e-12)))
+            return 1
+        n = int(self.chunk_seconds / max(self._seconds_per_step, 1e-12))
+        return max(1, min(n, 16 * self._last_chunk))
 
     def run(self):
         """Advance to the end, or until a stop is requested.
@@ -150,10 +153,10 @@ class Controller:
             while model.t < target:
                 if self.stop_reason is not None:
                     return "stopped"
-                n = self._chunk_steps()
-                start = time.perf_counter()
+                n = self._last_chunk = self._chunk_steps()
+                start = self.clock()
                 taken = model.advance(target, max_steps=n)
-                elapsed = time.perf_counter() - start
+                elapsed = self.clock() - start
                 if taken > 0:
                     self._seconds_per_step = elapsed / taken
                 self.call_wall_handlers()

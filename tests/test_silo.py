@@ -139,7 +139,7 @@ def regime_runs():
 
     def fill(mix):
         silo = Silo(mix, L, 200, 160.0, 320, feed=(0.5, 0.5))
-        silo.advance((0.45 * L * L + 50.0 * L) / 1.0)
+        silo.advance(fg.fill_duration(mix, L, 50.0, silo.feed))
         return silo
     return {k: fill(ALL[k]()) for k in ("case_b", "complete_segregation", "stratification")}
 
