@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 import fipy_granular as fg
+from fipy_granular.analysis import layer_measurement
 from fipy_granular.plotting import deposit_figure
 
 HERE = Path(__file__).resolve().parent
@@ -31,8 +32,8 @@ def fill(mixture, length=100.0, nx=200, rise=50.0, feed=(0.5, 0.5), surface_laye
 
 
 def stratification_metrics(silo):
-    top = silo.h[silo.nx // 2]
-    return fg.layers(silo.deposit, silo.length / 2, min_swing=0.5, y_range=(0.25 * top, top))
+    """The layers at x = L/2: :func:`fipy_granular.analysis.layer_measurement`, its defaults."""
+    return layer_measurement(silo)
 
 
 def run(output=HERE / "figures"):
@@ -40,10 +41,10 @@ def run(output=HERE / "figures"):
     output.mkdir(parents=True, exist_ok=True)
     a = fill(fg.presets.complete_segregation())
     deposit_figure(a, output / "fig_perco_a_complete_segregation.png",
-                   title="(a) complete segregation: small rough (1) + large smooth (2), lambda = 30")
+                   title="(a) complete segregation: small rough (1) + large smooth (2)")
     b = fill(fg.presets.stratification())
     deposit_figure(b, output / "fig_perco_b_stratification.png",
-                   title="(b) stratification: small smooth (1) + large rough (2), lambda = 12")
+                   title="(b) stratification: small smooth (1) + large rough (2)")
     front = fg.segregation_front(a.deposit)
     lay = stratification_metrics(b)
     return dict(front_width=front["width"], phi_wall=front["phi_wall"], phi_pour=front["phi_pour"],

@@ -4,8 +4,10 @@ Stratification preset, empty silo 100 grains wide, equal feed; one knob
 changed at a time from the default (J = 1 v d, surface layer 1 d, lambda =
 12, nx = 200).  The wavelength is the mean distance between successive
 maxima of phi_1 on the vertical line x = L/2 over the upper three quarters of
-the fill.  All lengths are in grain sizes d = v/gamma: the model has no other
-length, so "grain size" enters only through J/(v d), surface_layer/d and L/d.
+the fill (:func:`fipy_granular.analysis.layer_measurement`, the measurement
+every report uses).  All lengths are in grain sizes d = v/gamma: the model has
+no other length, so "grain size" enters only through J/(v d), surface_layer/d
+and L/d.
 The grain-size row keeps the physical pour fixed - a silo 100 mm wide, the
 volume flux of J = 1 v d at d = 1 mm, gamma fixed so that v = gamma d, a surface
 layer of one grain - and changes d: L/d = 100/d and J/(v d) = 1/d^2; its
@@ -24,7 +26,8 @@ import sys
 from pathlib import Path
 
 import fipy_granular as fg
-from examples.fig_perco import fill, stratification_metrics
+from examples.fig_perco import fill
+from fipy_granular.analysis import layer_measurement
 
 HERE = Path(__file__).resolve().parent
 
@@ -49,7 +52,7 @@ def run(output=HERE / "figures", cases=CASES):
                 feed = (0.5 / value**2, 0.5 / value**2)
             silo = fill(mix, length=length, nx=int(round(2 * length)), feed=feed,
                         surface_layer=layer)
-            lay = stratification_metrics(silo)
+            lay = layer_measurement(silo)
             rows.append(dict(knob=label, value=value, layer_pairs=lay["count"],
                              wavelength=round(lay["wavelength"] * scale, 3),
                              swing=round(lay["swing"], 3)))

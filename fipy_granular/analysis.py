@@ -1,22 +1,57 @@
-"""Reading a finished deposit: layers, the segregation front, simple metrics."""
+"""Reading a finished deposit: layers, the segregation front, the metrics of a run.
+
+One meaning per number: the layer count of a deposit is the one of
+:func:`layer_measurement` (its window is part of the result), and the
+metrics that ``metrics.json``, the command line and sweeps report are those
+of :func:`run_metrics`, each with its unit in ``metrics["units"]``.
+Lengths there are in grain sizes ``d = v / gamma`` (eq. gamma), times in
+``1 / gamma``.
+"""
 
 import math
 
 import numpy as np
 
-from .mixture import ParameterError
+from .errors import ParameterError, quote
 
-__all__ = ["layers", "segregation_front", "vertical_profile", "horizontal_profile"]
+__all__ = ["layers", "layer_measurement", "segregation_front", "vertical_profile",
+           "horizontal_profile", "run_metrics", "METRIC_UNITS", "LAYER_WINDOW",
+           "LAYER_MIN_SWING", "FRONT_MIN_SWING"]
+
+#: default window of :func:`layer_measurement`: heights from
+#: ``floor + LAYER_WINDOW (top - floor)`` to the top of the static surface
+LAYER_WINDOW = 0.25
+#: default smallest change of phi_1 between successive extremes that makes a layer
+LAYER_MIN_SWING = 0.5
+#: default smallest ``|phi_pour - phi_wall|`` that makes a segregation front
+FRONT_MIN_SWING = 0.05
+
+
+def _deposit(obj):
+    """The Deposit of a Silo, or the Deposit itself."""
+    return getattr(obj, "deposit", obj)
+
+
+def _number(name, value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {quote(value)}: must be a number") from None
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} = {quote(value)}: must be finite")
+    return value
 
 
 def _column_index(deposit, x):
+    x = _number("x", x)
     if not 0.0 <= x <= deposit.length:
-        raise ParameterError(f"x = {x!r}: must lie in [0, {deposit.length:g}]")
+        raise ParameterError(f"x = {quote(x)}: must lie in [0, {deposit.length:g}]")
     return min(int(x / deposit.dx), deposit.nx - 1)
 
 
 def vertical_profile(deposit, x, fields=None):
     """``(y, phi1)`` of the occupied cells on the vertical line at ``x``."""
+    deposit = _deposit(deposit)
     f = deposit.fields() if fields is None else fields
     i = _column_index(deposit, x)
     occupied = np.nan_to_num(f["fill"][:, i]) > 0.5
@@ -25,9 +60,11 @@ def vertical_profile(deposit, x, fields=None):
 
 def horizontal_profile(deposit, y, fields=None):
     """``(x, phi1)`` of the occupied cells on the horizontal line at height ``y``."""
+    deposit = _deposit(deposit)
     f = deposit.fields() if fields is None else fields
+    y = _number("y", y)
     if not 0.0 <= y <= deposit.height:
-        raise ParameterError(f"y = {y!r}: must lie in [0, {deposit.height:g}]")
+        raise ParameterError(f"y = {quote(y)}: must lie in [0, {deposit.height:g}]")
     j = min(int(y / deposit.dy), deposit.ny - 1)
     occupied = np.nan_to_num(f["fill"][j]) > 0.5
     return deposit.x[occupied], f["phi1"][j, occupied]
@@ -62,7 +99,11 @@ def layers(deposit, x, min_swing=0.1, y_range=None):
     """Layer pairs met going up the vertical line at ``x``.
 
     A layer pair is one maximum of phi_1 between two minima, where each
-    extreme stands out from the previous one by at least ``min_swing``.
+    extreme stands out from the previous one by at least ``min_swing``: a
+    maximum counts when phi_1 rose to it by ``min_swing`` from a minimum
+    below and fell from it by ``min_swing`` above (the minimum above need
+    not be followed by another rise).  A maximum at the bottom of the line
+    (no minimum below it in the line) does not count.
 
     Parameters
     ----------
@@ -88,9 +129,10 @@ def layers(deposit, x, min_swing=0.1, y_range=None):
         y, phi = y[sel], phi[sel]
     tp = _turning_points(phi, min_swing)
     maxima = [y[k] for k, kind in tp if kind == 1]
-    # count maxima with a confirmed minimum on both sides
+    # a maximum is recorded only once phi_1 has fallen from it by min_swing (the
+    # minimum above); it counts when a recorded minimum lies below it
     kinds = [kind for _, kind in tp]
-    pairs = sum(1 for a in range(1, len(kinds) - 1) if kinds[a] == 1)
+    pairs = sum(1 for a in range(1, len(kinds)) if kinds[a] == 1)
     swings = np.abs(np.diff([phi[k] for k, _ in tp])) if len(tp) > 1 else np.array([])
     return dict(count=int(pairs),
                 wavelength=float(np.mean(np.diff(maxima))) if len(maxima) > 1 else math.nan,
@@ -98,33 +140,101 @@ def layers(deposit, x, min_swing=0.1, y_range=None):
                 swings=swings.tolist(), maxima=[float(m) for m in maxima])
 
 
-def segregation_front(deposit, y=None):
+def layer_measurement(deposit, x=None, min_swing=LAYER_MIN_SWING, window=LAYER_WINDOW):
+    """The layer count of a deposit: the one measurement every report uses.
+
+    The window: the vertical line at ``x`` (default L/2), heights from
+    ``floor + window (top - floor)`` to ``top``, where ``floor`` is the
+    silo floor and ``top`` the static surface (:meth:`Deposit.surface_height`)
+    in the column that holds x; with the defaults, the upper three quarters
+    of the fill at mid-slope.  Within it a layer pair is a maximum of phi_1
+    with a minimum on each side, each extreme standing out from the previous
+    one by at least ``min_swing`` (see :func:`layers`).  The lowest part of
+    the fill is left out (a convention): in a silo filled from empty it was
+    laid while the heap's toe was still advancing towards the wall, before
+    layers form (examples/fig_perco.py).
+
+    Parameters
+    ----------
+    deposit : Deposit or Silo
+        The deposit (a Silo stands for its deposit).
+    x : float, optional
+        Position of the vertical line, in [0, L]; default ``L / 2``.
+    min_swing : float
+        Smallest change of phi_1 between successive extremes, in (0, 1].
+    window : float
+        Fraction of the fill at x below the window, in [0, 1).
+
+    Returns
+    -------
+    dict
+        The dict of :func:`layers` (``count``, ``wavelength``, ``swing``,
+        ``swings``, ``maxima``; lengths in the deposit's length unit) and the
+        window used: ``x``, ``y_range = (y_from, y_to)``, ``min_swing``,
+        ``window``.
+    """
+    dep = _deposit(deposit)
+    x = 0.5 * dep.length if x is None else _number("x", x)
+    i = _column_index(dep, x)
+    min_swing = _number("min_swing", min_swing)
+    if not 0.0 < min_swing <= 1.0:
+        raise ParameterError(f"min_swing = {quote(min_swing)}: must lie in (0, 1]")
+    window = _number("window", window)
+    if not 0.0 <= window < 1.0:
+        raise ParameterError(f"window = {quote(window)}: must lie in [0, 1)")
+    top = float(dep.surface_height()[i])
+    floor = float(dep.floor[i])
+    y_range = (floor + window * (top - floor), top)
+    out = layers(dep, x, min_swing=min_swing, y_range=y_range)
+    out.update(x=float(x), y_range=(float(y_range[0]), float(y_range[1])),
+               min_swing=float(min_swing), window=float(window))
+    return out
+
+
+def segregation_front(deposit, y=None, min_swing=FRONT_MIN_SWING):
     """Where along the slope species 1 gives way to species 2, and how sharply.
 
     Along the horizontal line at height ``y`` (default: 3/4 of the lowest
     surface height, a line through the upper part of the fill), the change
     of phi_1(x) is taken between its values at the two ends of the line, and
     each level is located where phi_1 first reaches it coming from the wall.
+    There is a front only where that change stands out:
+    ``|phi_pour - phi_wall| >= min_swing`` (default 0.05); a uniform deposit
+    has none (a change of 2e-4 would otherwise give a "front" at an
+    arbitrary place with an arbitrary width).
+
+    Parameters
+    ----------
+    deposit : Deposit or Silo
+    y : float, optional
+        Height of the horizontal line.
+    min_swing : float
+        Smallest ``|phi_pour - phi_wall|`` that makes a front, in (0, 1].
 
     Returns
     -------
     dict
-        ``y``, ``phi_wall`` and ``phi_pour`` (phi_1 at the ends of the line),
-        ``position`` (where phi_1 crosses half-way), ``width`` (distance
-        between the 10% and 90% points of the change), all NaN if the line
-        is empty.
+        ``y``, ``phi_wall`` and ``phi_pour`` (phi_1 at the ends of the line,
+        NaN if the line is empty), ``front`` (True when there is one),
+        ``min_swing``, ``position`` (where phi_1 crosses half-way) and
+        ``width`` (distance between the 10% and 90% points of the change),
+        both NaN when there is no front.
     """
+    dep = _deposit(deposit)
+    min_swing = _number("min_swing", min_swing)
+    if not 0.0 < min_swing <= 1.0:
+        raise ParameterError(f"min_swing = {quote(min_swing)}: must lie in (0, 1]")
     if y is None:
-        top = deposit.surface_height()
+        top = dep.surface_height()
         y = 0.75 * float(top.min())
-    xs, phi = horizontal_profile(deposit, y)
-    out = dict(y=float(y), phi_wall=math.nan, phi_pour=math.nan, position=math.nan,
-               width=math.nan)
+    xs, phi = horizontal_profile(dep, y)
+    out = dict(y=float(y), phi_wall=math.nan, phi_pour=math.nan, front=False,
+               min_swing=float(min_swing), position=math.nan, width=math.nan)
     if xs.size < 3:
         return out
     lo, hi = float(phi[0]), float(phi[-1])
     out.update(phi_wall=lo, phi_pour=hi)
-    if abs(hi - lo) < 1e-12:
+    if not abs(hi - lo) >= min_swing:
         return out
     # first crossing of each level, coming from the wall
     frac = (phi - lo) / (hi - lo)
@@ -136,5 +246,130 @@ def segregation_front(deposit, y=None):
         f0, f1 = frac[k - 1], frac[k]
         return float(xs[k - 1] + (level - f0) / (f1 - f0) * (xs[k] - xs[k - 1]))
 
-    out.update(position=crossing(0.5), width=crossing(0.9) - crossing(0.1))
+    out.update(front=True, position=crossing(0.5), width=crossing(0.9) - crossing(0.1))
     return out
+
+
+# ------------------------------------------------------------------ run metrics
+_D2 = "d^2 (area per unit cell width)"
+
+#: unit and meaning of every leaf of :func:`run_metrics`, by dotted key
+METRIC_UNITS = {
+    "t": "1/gamma: simulated time",
+    "steps": "1 (count): time steps taken",
+    "wall_time_s": "s (seconds of wall-clock time): time spent stepping",
+    "grain_size": "length unit of the mixture's v and gamma: d = v/gamma, the unit of "
+                  "every length below",
+    "config_hash": "text: hash of the resolved config that reproduces the run",
+    "rise_rate.measured": "d gamma (grain sizes per 1/gamma): d(mean h)/dt fitted over "
+                          "the frames of the last quarter of the run",
+    "rise_rate.expected": "d gamma (grain sizes per 1/gamma): w = (J_1 + J_2)/L",
+    "rise_rate.note": "text: how rise_rate.measured is taken",
+    "segregation_front.y": "d (grain sizes): height of the horizontal line read "
+                           "(3/4 of the lowest surface height)",
+    "segregation_front.position": "d (grain sizes): x where phi_1 crosses half-way "
+                                  "between its wall and pour-point values (null: no front)",
+    "segregation_front.width": "d (grain sizes): distance between the 10% and 90% points "
+                               "of that change (null: no front)",
+    "segregation_front.phi_wall": "1 (volume fraction): phi_1 at the wall end of the line",
+    "segregation_front.phi_pour": "1 (volume fraction): phi_1 at the pour-point end of "
+                                  "the line",
+    "segregation_front.front": "true/false: |phi_pour - phi_wall| >= "
+                               "segregation_front.min_swing",
+    "segregation_front.min_swing": "1 (volume fraction): smallest |phi_pour - phi_wall| "
+                                   "that makes a front",
+    "layers.x": "d (grain sizes): position of the vertical line read",
+    "layers.y_from": f"d (grain sizes): lower end of the window, floor + {LAYER_WINDOW:g} "
+                     "(top - floor)",
+    "layers.y_to": "d (grain sizes): upper end of the window, the static surface at x",
+    "layers.min_swing": "1 (volume fraction): smallest change of phi_1 between successive "
+                        "extremes that counts",
+    "layers.count": "1 (count): layer pairs (maxima of phi_1 with a minimum on each side) "
+                    "in the window",
+    "layers.wavelength": "d (grain sizes): mean distance between successive maxima of "
+                         "phi_1 (null: fewer than two)",
+    "layers.swing": "1 (volume fraction): mean change of phi_1 between successive extremes",
+}
+for _sp in ("species1", "species2"):
+    METRIC_UNITS.update({
+        f"mass_balance.{_sp}.poured": f"{_D2}: volume poured at x = L, J_a t",
+        f"mass_balance.{_sp}.rolling": f"{_D2}: volume in the rolling phase, integral of R_a",
+        f"mass_balance.{_sp}.deposited": f"{_D2}: volume laid in the deposit since the start",
+        f"mass_balance.{_sp}.relative_residual":
+            "1 (fraction of poured): (poured - rolling - deposited) / poured",
+    })
+del _sp
+
+
+def _clean(value):
+    """Plain JSON values: non-finite floats become None, numpy scalars Python ones."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def run_metrics(silo, frame_means=(), config_hash=None):
+    """Numbers that describe a finished run, each with its unit.
+
+    Parameters
+    ----------
+    silo : Silo
+        The run, at its end.
+    frame_means : sequence of (t, mean h)
+        Mean surface height at the output frames (model units); the rise
+        rate is the slope of a straight line through those of the last
+        quarter of the run (NaN with fewer than two).
+    config_hash : str, optional
+        Hash of the config that made the run (recorded as is).
+
+    Returns
+    -------
+    dict
+        ``t``, ``steps``, ``wall_time_s``, ``grain_size``, ``config_hash``,
+        ``mass_balance`` (``species1``, ``species2``: ``poured``,
+        ``rolling``, ``deposited``, ``relative_residual``), ``rise_rate``
+        (``measured``, ``expected``, ``note``), ``segregation_front`` (of
+        :func:`segregation_front`: ``y``, ``position``, ``width``,
+        ``phi_wall``, ``phi_pour``, ``front``, ``min_swing``), ``layers`` (of
+        :func:`layer_measurement` with its defaults: ``x``, ``count``,
+        ``wavelength``, ``swing`` and the window ``y_from``, ``y_to``,
+        ``min_swing``) and ``units``, the unit and meaning of every other
+        leaf by dotted key (:data:`METRIC_UNITS`).  Lengths are in grain
+        sizes d, times in 1/gamma, volumes in d^2; non-finite values are
+        None (JSON null).
+    """
+    d, g = silo.mixture.grain_size, silo.mixture.gamma
+    w = silo.rise_rate
+    measured = math.nan
+    tail = [(t, h) for t, h in frame_means if t >= 0.75 * silo.t]
+    if len(tail) >= 2:
+        ts, hs = np.array(tail, dtype=float).T
+        if np.ptp(ts) > 0:
+            measured = float(np.polyfit(ts, hs, 1)[0])
+    front = segregation_front(silo.deposit)
+    lay = layer_measurement(silo.deposit)
+    balance = silo.mass_balance()
+    for sp in balance.values():
+        for k in ("poured", "rolling", "deposited"):
+            sp[k] = sp[k] / d**2
+    return _clean(dict(
+        t=silo.t * g, steps=silo.steps, wall_time_s=silo.wall_time, grain_size=d,
+        config_hash=config_hash, mass_balance=balance,
+        rise_rate=dict(measured=measured / (d * g), expected=w / (d * g),
+                       note="d(mean h)/dt over the last quarter of the run, grain sizes "
+                            "per 1/gamma"),
+        segregation_front=dict(y=front["y"] / d, position=front["position"] / d,
+                               width=front["width"] / d, phi_wall=front["phi_wall"],
+                               phi_pour=front["phi_pour"], front=bool(front["front"]),
+                               min_swing=front["min_swing"]),
+        layers=dict(x=lay["x"] / d, count=lay["count"], wavelength=lay["wavelength"] / d,
+                    swing=lay["swing"], y_from=lay["y_range"][0] / d,
+                    y_to=lay["y_range"][1] / d, min_swing=lay["min_swing"]),
+        units=dict(METRIC_UNITS),
+    ))

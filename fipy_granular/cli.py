@@ -1,8 +1,9 @@
 """The ``fipy-granular`` command: a thin face on the package.
 
-Exit status: 0 done, 1 the run failed (message says why and what to change),
-2 bad input (one line naming the key and value), 130 interrupted (a
-checkpoint was written; ``--resume`` continues).
+Exit status: 0 done, 1 the run failed or a write failed (the message says
+why and what to change; the last good files are kept), 2 bad input (one
+line naming the key and value; nothing written), 130 interrupted (a
+checkpoint was written; ``--resume`` continues).  Never a traceback.
 """
 
 import argparse
@@ -39,6 +40,9 @@ def _parser():
     r.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the run in DIR from its last checkpoint")
     r.add_argument("--quiet", "-q", action="store_true", help="no progress output")
+    r.add_argument("--dry-run", action="store_true",
+                   help="print what the run would cost (cells, steps, memory, disk, time) "
+                        "and stop")
 
     i = sub.add_parser("init", help="write an annotated example config")
     i.add_argument("file", nargs="?", default="silo.toml", help="where (default silo.toml)")
@@ -69,15 +73,21 @@ def _parser():
     s.add_argument("--leading-order", action="store_true",
                    help="the paper's leading order (eqs. theta, phii) instead of the exact form")
     s.add_argument("--points", type=int, default=200, help="number of positions along the slope")
-    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.add_argument("--json", action="store_true",
+                   help="print the profile as one JSON object (default: a short summary)")
     s.add_argument("--plot", metavar="FILE.png", default=None, help="draw the profiles")
     return p
 
 
 def _cmd_run(args):
     from .config import load
-    from .job import run_job
+    from .job import dry_run, run_job
     cfg = load(args.config) if args.config else None
+    if args.dry_run:
+        if args.resume:
+            raise _BadInput("--dry-run and --resume: a dry run estimates a new run")
+        print("\n".join(dry_run(cfg)))
+        return 0
     if args.resume:
         if args.output and Path(args.output) != Path(args.resume):
             raise _BadInput(f"--output = {args.output!r}: with --resume the output is the "
@@ -95,10 +105,17 @@ def _cmd_run(args):
         return 130
     if not args.quiet:
         mb = result["mass_balance"]
-        print(f"done: {result['steps']} steps in {result['wall_time_s']:.1f} s; mass residual "
-              f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; layers at L/2: "
-              f"{result['layers']['count']}; output in {output}")
+        print(f"done: {result['steps']} steps in {result['elapsed_s']:.1f} s "
+              f"({result['wall_time_s']:.1f} s computing); mass residual "
+              f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
+              f"{_layer_text(result['layers'])}; output in {output}")
     return 0
+
+
+def _layer_text(lay):
+    """The one layer measurement, with its window (analysis.layer_measurement)."""
+    return (f"layer pairs at x = {lay['x']:g} d, heights {lay['y_from']:.3g}-{lay['y_to']:.3g} d "
+            f"(swing >= {lay['min_swing']:g}): {lay['count']}")
 
 
 def _cmd_init(args):
@@ -160,23 +177,49 @@ def _cmd_steady(args):
     if args.points < 1:
         raise _BadInput(f"--points = {args.points}: must be >= 1")
     length = args.length * mix.grain_size
+    if args.plot:
+        parent = Path(args.plot).resolve().parent
+        if not parent.is_dir():
+            raise _BadInput(f"--plot = {args.plot!r}: the directory {str(parent)!r} does not exist")
     prof = steady_fill(mix, length, args.feed_fraction, exact=not args.leading_order,
                        points=args.points)
     if args.plot:
         from .plotting import steady_figure
         steady_figure(prof, args.plot)
         print(f"wrote {args.plot}")
-    if args.json or not args.plot:
+    if args.json:
         print(json.dumps(prof.to_dict()))
+    elif not args.plot:
+        print("\n".join(_steady_summary(prof, mix, args)))
     return 0
+
+
+def _steady_summary(prof, mix, args):
+    """A few lines a person reads: the profile at the pour point, mid-slope and the wall."""
+    import math
+    import numpy as np
+    from .steady import power_law_exponent
+    d = mix.grain_size
+    lines = [f"steady filling, {mix.label or 'mixture'}: L = {args.length:g} d, feed fraction "
+             f"J1/(J1+J2) = {args.feed_fraction:g}, "
+             f"{'leading order' if args.leading_order else 'exact'}"]
+    x = np.asarray(prof.x)
+    for where, xi in (("pour point", x[-1]), ("mid-slope", x[len(x) // 2]), ("wall", x[0])):
+        k = int(np.argmin(abs(x - xi)))
+        lines.append(f"  x = {x[k] / d:8.3f} d ({where}): phi1 = {prof.phi1[k]:.4f}, "
+                     f"R1/R = {prof.R1[k] / prof.R[k]:.4f}, "
+                     f"theta = {math.degrees(prof.theta[k]):.2f} deg")
+    eta = power_law_exponent(mix)
+    lines.append(f"  power law at the wall: eta = {eta:.4g}" if math.isfinite(eta)
+                 else "  power law at the wall: none (no species vanishes)")
+    lines.append("  (--json for the whole profile)")
+    return lines
 
 
 def main(argv=None):
     """Entry point; returns the exit status."""
-    from .config import ConfigError
-    from .io.checkpoint import CheckpointError
-    from .mixture import ParameterError
-    from .silo import SimulationError
+    from .errors import (CheckpointError, ConfigError, OutputError, ParameterError,
+                         SimulationError, WriteError)
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = _parser().parse_args(argv)
@@ -185,15 +228,28 @@ def main(argv=None):
         return command(args)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
-    except (_BadInput, ConfigError, ParameterError, CheckpointError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (_BadInput, ConfigError, ParameterError, CheckpointError, OutputError) as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except SimulationError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (SimulationError, WriteError) as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 1
+    except MemoryError:
+        print("error: out of memory; lower silo.nx or silo.ny (`fipy-granular run --dry-run "
+              "CONFIG` estimates a run)", file=sys.stderr)
+        return 1
+    except OSError as exc:  # a disk or permission problem no writer wrapped
+        print(f"error: {exc.filename or ''}: {exc.strerror or exc}; the last good files are "
+              "kept", file=sys.stderr)
+        return 1
+
+
+def _one_line(exc):
+    text = " ".join(str(exc).split())
+    return text if len(text) <= 400 else text[:380] + "..."
 
 
 if __name__ == "__main__":

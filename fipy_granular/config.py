@@ -12,14 +12,19 @@ import difflib
 import hashlib
 import json
 import math
+import os
+import re
+import stat
 import tomllib
 from pathlib import Path
 
 from . import presets
-from .mixture import Mixture, ParameterError
+from .errors import quote
+from .mixture import LAM_LIMIT, RATE_LIMIT, SCALE_RANGE, Mixture, ParameterError
 
 __all__ = ["ConfigError", "SCHEMA", "resolve", "load", "read_toml", "build", "to_toml",
-           "config_hash", "example_toml", "geometry_floor", "mixture_from_config"]
+           "config_hash", "example_toml", "geometry_floor", "mixture_from_config", "estimate",
+           "available_memory", "LIMITS"]
 
 
 
@@ -41,53 +46,99 @@ MESHES = _meshes_dir()
 from .errors import ConfigError  # noqa: E402 (re-exported)
 
 
+#: Caps of the config (checked by :func:`resolve` before anything is allocated).
+LIMITS = dict(
+    config_bytes=1 << 20,      # a config or sweep file
+    geometry_bytes=64 << 10,   # a geometry file
+    geometry_points=10000,     # vertices of a floor
+    floor_height=10.0,         # y/L of a floor vertex
+    length=1e6,                # grain sizes
+    height=1e7,                # grain sizes
+    cells_1d=10**7,            # nx, ny each
+    surface_layer=1e3,         # grain sizes
+    influx=1e3,                # v d, each of J1, J2
+    min_influx=1e-6,           # v d, J1 + J2
+    rise=1e6,                  # grain sizes
+    duration=1e10,             # 1/gamma
+    frames=10000,
+    checkpoint_seconds=1e7,
+    steps=2e9,                 # estimated time steps of a run
+)
+
+_MIX_BOUNDS = (f"within +-{RATE_LIMIT:g} gamma, x_1(theta11) = x0 > 0 and x_2(theta22) > 0")
+
 # section -> key -> (type, default, unit and meaning)
 SCHEMA = {
     "mixture": {
         "preset": (str, "stratification", "a preset (see `fipy-granular presets`); the keys "
-                                          "below override its values"),
-        "theta11": (float, None, "degrees: repose angle of pure species 1"),
-        "theta22": (float, None, "degrees: repose angle of pure species 2"),
-        "theta12": (float, None, "degrees: repose angle of rolling 1 on static 2"),
-        "theta21": (float, None, "degrees: repose angle of rolling 2 on static 1"),
-        "x0": (float, None, "units of gamma: cross-amplification x_1 at theta11 (eq. xi)"),
-        "dx12": (float, None, "units of gamma: Delta x_12 = x_1 - x_2 (eq. xi)"),
-        "lam": (float, None, "dimensionless: percolation strength lambda >= 0"),
-        "gamma": (float, 1.0, "1/time: collision frequency (the config's time unit is 1/gamma)"),
-        "v": (float, 1.0, "length/time: speed of the rolling grains"),
+                                          "below override its values, and the inequalities "
+                                          "of the preset's case are checked"),
+        "theta11": (float, None, "degrees: repose angle of pure species 1, in [2, 90) (less looks like radians)"),
+        "theta22": (float, None, "degrees: repose angle of pure species 2, in [2, 90) (less looks like radians)"),
+        "theta12": (float, None, "degrees: repose angle of rolling 1 on static 2, in [2, 90) (less looks like radians)"),
+        "theta21": (float, None, "degrees: repose angle of rolling 2 on static 1, in [2, 90) (less looks like radians)"),
+        "x0": (float, None, "units of gamma: cross-amplification x_1 at theta11 (eq. xi), "
+                            + _MIX_BOUNDS),
+        "dx12": (float, None, "units of gamma: Delta x_12 = x_1 - x_2 (eq. xi), within "
+                              f"+-{RATE_LIMIT:g} gamma, x_2(theta22) > 0"),
+        "lam": (float, None, f"dimensionless: percolation strength 0 <= lambda <= {LAM_LIMIT:g}"),
+        "gamma": (float, 1.0, "1/time: collision frequency (the config's time unit is 1/gamma), "
+                              f"in [{SCALE_RANGE[0]:g}, {SCALE_RANGE[1]:g}]"),
+        "v": (float, 1.0, "length/time: speed of the rolling grains, in "
+                          f"[{SCALE_RANGE[0]:g}, {SCALE_RANGE[1]:g}]"),
     },
     "silo": {
-        "length": (float, 100.0, "grain sizes: width L, grains poured at x = L"),
-        "nx": (int, 200, "cells along the slope"),
+        "length": (float, 100.0, f"grain sizes: width L (<= {LIMITS['length']:g}), grains "
+                                 "poured at x = L"),
+        "nx": (int, 200, f"cells along the slope, 3 to {LIMITS['cells_1d']:g} (and the deposit "
+                         "must fit in memory)"),
         "height": (float, None, "grain sizes: height kept as the deposit (default: enough)"),
-        "ny": (int, None, "cell rows of the deposit (default: 2 per grain size)"),
+        "ny": (int, None, "cell rows of the deposit (default: 2 per grain size), "
+                          f"<= {LIMITS['cells_1d']:g}"),
         "geometry": (str, "rectangle", "silo floor: a file of meshes/ (rectangle, inclined, "
-                                       "hopper) or a path to one"),
+                                       "hopper) or a path to one (relative to the config "
+                                       f"file, <= {LIMITS['geometry_bytes'] >> 10} KiB)"),
         "initial": (str, "empty", "'empty' or 'heap' (a heap at heap_angle from the wall's foot)"),
         "heap_angle": (float, None, "degrees: angle of the initial heap (default: mean repose)"),
-        "surface_layer": (float, 1.0, "grain sizes: static surface layer the exchange sees"),
+        "surface_layer": (float, 1.0, "grain sizes: static surface layer the exchange sees, "
+                                      f"<= {LIMITS['surface_layer']:g}"),
         "small_angle": (bool, False, "true: theta = dh/dx as in the paper; false: arctan"),
     },
     "feed": {
-        "J1": (float, 0.5, "v d: influx of species 1 at the pour point"),
-        "J2": (float, 0.5, "v d: influx of species 2 at the pour point"),
+        "J1": (float, 0.5, f"v d: influx of species 1 at the pour point, <= {LIMITS['influx']:g}"),
+        "J2": (float, 0.5, f"v d: influx of species 2 at the pour point, <= {LIMITS['influx']:g}; "
+                           f"J1 + J2 >= {LIMITS['min_influx']:g}"),
     },
     "run": {
         "rise": (float, 50.0, "grain sizes: pour until the surface has risen this much over a "
-                              "heap resting on the wall (approximate)"),
-        "duration": (float, None, "1/gamma: simulated time to run (overrides rise)"),
-        "frames": (int, 40, "number of output frames (ParaView series, checkpoints)"),
+                              f"heap resting on the wall (approximate), <= {LIMITS['rise']:g}"),
+        "duration": (float, None, "1/gamma: simulated time to run (overrides rise), "
+                                  f"<= {LIMITS['duration']:g}; a run of more than about "
+                                  f"{LIMITS['steps']:g} time steps is refused"),
+        "frames": (int, 40, "number of output frames (ParaView series, checkpoints), 1 to "
+                            f"{LIMITS['frames']}"),
         "vtk": (bool, True, "write the ParaView series"),
         "pictures": (bool, True, "write deposit.png and profiles.png at the end"),
         "checkpoint_seconds": (float, 30.0, "wall-clock seconds between checkpoints (taken at "
-                                            "frames; 0: at every frame)"),
-        "cfl": (float, 0.2, "convection CFL number v dt/dx"),
-        "gamma_dt": (float, 0.1, "largest gamma dt"),
+                                            "frames; 0: at every frame), <= 1e7"),
+        "cfl": (float, 0.2, "convection CFL number v dt/dx, in (0, 0.5]"),
+        "gamma_dt": (float, 0.1, "largest gamma dt, in (0, 0.5]"),
         "backend": (str, "numba", "'numba' (compiled loop) or 'fipy' (FiPy terms, slow)"),
     },
 }
 
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9_.-]{1,40}")
+_MESH_NAME = re.compile(r"[A-Za-z0-9_-]{1,100}")
+
+
+def _name(word):
+    """A key or section name as shown in a message: plain names as they are, others quoted."""
+    return word if isinstance(word, str) and _PLAIN_NAME.fullmatch(word) else quote(word)
+
+
 def _suggest(word, options):
+    if not isinstance(word, str) or len(word) > 100:
+        return ""
     close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.5)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
@@ -95,70 +146,158 @@ def _suggest(word, options):
 def _check_type(where, value, kind):
     if kind is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{where} = {value!r}: must be true or false")
+            raise ConfigError(f"{where} = {quote(value)}: must be true or false")
         return value
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where} = {value!r}: must be an integer")
+            raise ConfigError(f"{where} = {quote(value)}: must be an integer")
         return value
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{where} = {value!r}: must be a number")
-        value = float(value)
+            raise ConfigError(f"{where} = {quote(value)}: must be a number")
+        try:
+            value = float(value)
+        except OverflowError:
+            raise ConfigError(f"{where} = {quote(value)}: must be finite") from None
         if not math.isfinite(value):
-            raise ConfigError(f"{where} = {value!r}: must be finite")
+            raise ConfigError(f"{where} = {quote(value)}: must be finite")
         return value
     if not isinstance(value, str):
-        raise ConfigError(f"{where} = {value!r}: must be a string")
+        raise ConfigError(f"{where} = {quote(value)}: must be a string")
     return value
 
 
-def read_toml(path, what="config"):
-    """The contents of a TOML file; a missing or broken file is a :class:`ConfigError`."""
-    path = Path(path)
+# ------------------------------------------------------------------ reading files
+def _read_text(path, where, limit):
+    """The UTF-8 text of a regular file of at most ``limit`` bytes (symlinks followed).
+
+    Devices, pipes, sockets and directories are refused before they are opened
+    for reading, so ``/dev/zero`` or a FIFO neither hangs nor fills memory.
+    Messages never quote the file's contents.
+    """
+    real = os.path.realpath(path)
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"{what} = {str(path)!r}: no such file") from None
+        info = os.stat(real)
+    except (FileNotFoundError, NotADirectoryError):
+        raise ConfigError(f"{where}: no such file") from None
+    except PermissionError:
+        raise ConfigError(f"{where}: cannot be read (permission denied)") from None
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{where}: cannot be read ({getattr(exc, 'strerror', None) or exc})") \
+            from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ConfigError(f"{where}: is a directory, not a file")
+    if not stat.S_ISREG(info.st_mode):
+        raise ConfigError(f"{where}: not a regular file (a device, pipe or socket)")
+    if info.st_size > limit:
+        raise ConfigError(f"{where}: {info.st_size} bytes, larger than the limit of "
+                          f"{_size(limit)}")
+    try:
+        fd = os.open(real, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):  # swapped since the stat
+                raise ConfigError(f"{where}: not a regular file (a device, pipe or socket)")
+            data = fh.read(limit + 1)
+    except PermissionError:
+        raise ConfigError(f"{where}: cannot be read (permission denied)") from None
+    except OSError as exc:
+        raise ConfigError(f"{where}: cannot be read ({exc.strerror or type(exc).__name__})") \
+            from None
+    if len(data) > limit:
+        raise ConfigError(f"{where}: larger than the limit of {_size(limit)}")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{where}: not UTF-8 text (a binary or UTF-16 file?), bad byte at "
+                          f"offset {exc.start}") from None
+    return text[1:] if text.startswith("\ufeff") else text
+
+
+def _size(n):
+    if n >= 1 << 20:
+        return f"{n / (1 << 20):g} MiB"
+    return f"{n / 1024:g} KiB"
+
+
+_TOML_POSITION = re.compile(r"\(at (line \d+, column \d+|end of document)\)")
+
+
+def _parse_toml(text, where):
+    """``tomllib.loads`` whose errors name the position only (never the contents)."""
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{what} = {str(path)!r}: not valid TOML ({exc})") from None
+        pos = _TOML_POSITION.search(str(exc))
+        raise ConfigError(f"{where}: not valid TOML" + (f" (at {pos.group(1)})" if pos else "")) \
+            from None
+    except RecursionError:
+        raise ConfigError(f"{where}: not valid TOML (tables or arrays nested too deeply)") \
+            from None
+    except (ValueError, TypeError, OverflowError, MemoryError) as exc:
+        raise ConfigError(f"{where}: not valid TOML ({type(exc).__name__})") from None
+
+
+def read_toml(path, what="config", limit=None):
+    """The contents of a TOML file; a missing, broken or too large file is a :class:`ConfigError`.
+
+    The file must be a regular file (after symlinks) of at most ``limit``
+    bytes (default ``LIMITS["config_bytes"]``, 1 MiB), UTF-8 text.
+    """
+    limit = LIMITS["config_bytes"] if limit is None else int(limit)
+    try:
+        where = f"{what} = {quote(os.fspath(path))}"
+    except TypeError:
+        raise ConfigError(f"{what} = {quote(path)}: must be a path") from None
+    return _parse_toml(_read_text(path, where, limit), where)
 
 
 def load(path):
-    """Read a TOML config file and :func:`resolve` it."""
-    return resolve(read_toml(path))
+    """Read a TOML config file and :func:`resolve` it (paths relative to the file's folder)."""
+    raw = read_toml(path)
+    return resolve(raw, base_dir=Path(os.fspath(path)).parent)
 
 
-def resolve(raw=None):
-    """Every key filled and checked; raises :class:`ConfigError` naming the bad key."""
+# ------------------------------------------------------------------ resolving
+def resolve(raw=None, base_dir=None):
+    """Every key filled and checked; raises :class:`ConfigError` naming the bad key.
+
+    ``base_dir`` is the folder a path ``silo.geometry`` is taken relative to
+    (:func:`load` passes the config file's folder; default the current
+    directory).  Sizes, the time-step count and the memory are estimated and
+    capped before any array is allocated (:func:`estimate`).
+    """
     raw = {} if raw is None else raw
     if not isinstance(raw, dict):
-        raise ConfigError(f"config = {raw!r}: must be a table of sections")
+        raise ConfigError(f"config = {quote(raw)}: must be a table of sections")
     out = {}
     for section in raw:
         if section not in SCHEMA:
-            raise ConfigError(f"[{section}]: unknown section{_suggest(section, SCHEMA)}; "
+            raise ConfigError(f"[{_name(section)}]: unknown section{_suggest(section, SCHEMA)}; "
                               f"known: {', '.join(SCHEMA)}")
         if not isinstance(raw[section], dict):
-            raise ConfigError(f"[{section}] = {raw[section]!r}: must be a table of keys")
+            raise ConfigError(f"[{section}] = {quote(raw[section])}: must be a table of keys")
     for section, keys in SCHEMA.items():
         given = raw.get(section, {})
         for key in given:
             if key not in keys:
-                raise ConfigError(f"{section}.{key}: unknown key{_suggest(key, keys)}")
+                raise ConfigError(f"{section}.{_name(key)}: unknown key{_suggest(key, keys)}")
         out[section] = {}
         for key, (kind, default, _) in keys.items():
             value = given.get(key, default)
             out[section][key] = None if value is None else _check_type(f"{section}.{key}",
                                                                        value, kind)
     _resolve_mixture(out)
-    _resolve_silo(out)
+    _resolve_silo(out, base_dir)
     return out
 
 
 def mixture_from_config(mix_cfg):
-    """The :class:`Mixture` of a resolved ``[mixture]`` section."""
+    """The :class:`Mixture` of a resolved ``[mixture]`` section.
+
+    The model checks its parameters (:meth:`Mixture.canonical`); its
+    :class:`ParameterError` becomes a :class:`ConfigError` of ``mixture.KEY``,
+    with the value as the config gives it (rates in units of gamma).
+    """
     params = {k: mix_cfg[k] for k in ("theta11", "theta22", "theta12", "theta21",
                                       "x0", "dx12", "lam")}
     g, v = mix_cfg["gamma"], mix_cfg["v"]
@@ -168,15 +307,21 @@ def mixture_from_config(mix_cfg):
                                  gamma=g, v=v, lam=params["lam"],
                                  label=mix_cfg.get("preset") or "")
     except ParameterError as exc:
-        raise ConfigError(f"mixture.{exc}") from None
+        text = str(exc)
+        for key in ("x0", "dx12"):  # the model sees x0 gamma: show the config's value
+            if text.startswith(f"{key} = ") and ": " in text:
+                text = f"{key} = {quote(params[key])}: {text.split(': ', 1)[1]}"
+        raise ConfigError(f"mixture.{text}") from None
 
 
 def _resolve_mixture(cfg):
     m = cfg["mixture"]
     name = m["preset"]
+    case = None
     if name:
         try:
             base = presets.get(name)
+            case = presets.case_of(name)
         except ParameterError as exc:
             raise ConfigError(f"mixture.{exc}") from None
         for key, val in base.params().items():
@@ -189,42 +334,91 @@ def _resolve_mixture(cfg):
         raise ConfigError(f"mixture.{missing[0]}: missing (give it or a preset)")
     m["dx12"] = 0.0 if m["dx12"] is None else m["dx12"]
     m["lam"] = 0.0 if m["lam"] is None else m["lam"]
-    mixture_from_config(m)  # validates
+    mix = mixture_from_config(m)  # validates
+    if case is not None:
+        try:
+            presets.check_case(mix, case)
+        except ParameterError as exc:
+            raise ConfigError(f"mixture.preset = {quote(name)}: {exc}; the overrides break "
+                              f"the preset's case (give preset = \"\" to use these values "
+                              "without it)") from None
 
 
-def geometry_floor(name, x_over_l):
-    """Floor height / L at positions x / L for a geometry file of ``meshes/``.
+# ------------------------------------------------------------------ geometry
+def _geometry_source(name, base_dir=None):
+    """``(path, stored)`` of a ``silo.geometry`` value.
+
+    A bare name (no slash, no suffix) is a file of ``meshes/``; anything
+    else is a path, relative to ``base_dir`` (default the current directory),
+    stored as an absolute path so that a resolved config finds it from anywhere.
+    """
+    where = f"silo.geometry = {quote(name)}"
+    if not isinstance(name, str) or not name or "\x00" in name:
+        raise ConfigError(f"{where}: must be a geometry name or a path")
+    bare = "/" not in name and os.sep not in name and not Path(name).suffix
+    if bare:
+        path = MESHES / f"{name}.toml"
+        if not _MESH_NAME.fullmatch(name) or not path.is_file():
+            known = sorted(p.stem for p in MESHES.glob("*.toml"))
+            raise ConfigError(f"{where}: no such geometry{_suggest(name, known)}; "
+                              f"known: {', '.join(known)} (or a path to a file)")
+        return path, name
+    path = Path(name)
+    if not path.is_absolute():
+        path = Path(os.getcwd() if base_dir is None else base_dir) / path
+    stored = os.path.normpath(os.path.abspath(path))
+    return Path(stored), stored
+
+
+def _floor_points(path, name):
+    """The checked ``floor`` vertices of a geometry file, shape (n, 2)."""
+    import numpy as np
+    where = f"silo.geometry = {quote(name)}"
+    data = _parse_toml(_read_text(path, where, LIMITS["geometry_bytes"]), where)
+    if "floor" not in data:
+        raise ConfigError(f"{where}: bad geometry file (no floor = [[x/L, y/L], ...])")
+    floor = data["floor"]
+    if not isinstance(floor, list) or not 2 <= len(floor) <= LIMITS["geometry_points"]:
+        raise ConfigError(f"{where}: floor must be a list of 2 to {LIMITS['geometry_points']} "
+                          "[x/L, y/L] points")
+    if not all(isinstance(pt, list) and len(pt) == 2 and
+               all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in pt)
+               for pt in floor):
+        raise ConfigError(f"{where}: floor must be [x/L, y/L] pairs of numbers")
+    try:
+        pts = np.asarray(floor, dtype=float)
+    except (ValueError, TypeError, OverflowError):
+        raise ConfigError(f"{where}: floor must be [x/L, y/L] pairs of finite numbers") from None
+    if not np.all(np.isfinite(pts)):
+        raise ConfigError(f"{where}: floor must be [x/L, y/L] pairs of finite numbers "
+                          "(no nan or inf)")
+    if (pts[0, 0] != 0.0 or pts[-1, 0] != 1.0 or np.any(np.diff(pts[:, 0]) <= 0)
+            or np.any(pts[:, 1] < 0) or np.any(pts[:, 1] > LIMITS["floor_height"])):
+        raise ConfigError(f"{where}: floor must be [x/L, y/L] points with x/L rising from 0 "
+                          f"to 1 and 0 <= y/L <= {LIMITS['floor_height']:g}")
+    return pts
+
+
+def geometry_floor(name, x_over_l, base_dir=None):
+    """Floor height / L at positions x / L for a geometry (a name of ``meshes/`` or a path).
 
     A geometry file (TOML) has ``floor = [[x/L, y/L], ...]``: the vertices of
-    the floor, piecewise linear, x/L ascending from 0 to 1.
+    the floor, piecewise linear, x/L ascending from 0 to 1.  A path is taken
+    relative to ``base_dir`` (default the current directory).
     """
     import numpy as np
-    path = Path(name)
-    if not path.suffix:
-        path = MESHES / f"{name}.toml"
-    if not path.exists():
-        known = sorted(p.stem for p in MESHES.glob("*.toml"))
-        raise ConfigError(f"silo.geometry = {name!r}: no such geometry{_suggest(str(name), known)}; "
-                          f"known: {', '.join(known)}")
-    try:
-        with open(path, "rb") as fh:
-            pts = np.asarray(tomllib.load(fh)["floor"], dtype=float)
-    except (tomllib.TOMLDecodeError, KeyError, ValueError, TypeError) as exc:
-        raise ConfigError(f"silo.geometry = {name!r}: bad geometry file ({exc})") from None
-    if (pts.ndim != 2 or pts.shape[1] != 2 or pts[0, 0] != 0.0 or pts[-1, 0] != 1.0
-            or np.any(np.diff(pts[:, 0]) <= 0) or np.any(pts[:, 1] < 0)):
-        raise ConfigError(f"silo.geometry = {name!r}: floor must be [x/L, y/L] points with x/L "
-                          "rising from 0 to 1 and y/L >= 0")
-    return np.interp(x_over_l, pts[:, 0], pts[:, 1])
+    path, _ = _geometry_source(name, base_dir)
+    return np.interp(x_over_l, *_floor_points(path, name).T)
 
 
-def _plan(cfg):
+# ------------------------------------------------------------------ plan and estimate
+def _plan(cfg, base_dir=None):
     """Derived numbers of a run (model units): floor, heap area, duration, height."""
     import numpy as np
     m, s, f, r = cfg["mixture"], cfg["silo"], cfg["feed"], cfg["run"]
     L = s["length"]
     x = (np.arange(s["nx"]) + 0.5) / s["nx"]
-    floor = geometry_floor(s["geometry"], x) * L
+    floor = geometry_floor(s["geometry"], x, base_dir) * L
     mean_angle = 0.5 * (m["theta11"] + m["theta22"])
     slope = math.tan(math.radians(max(m["theta11"], m["theta22"], m["theta12"], m["theta21"])))
     heap_line = np.maximum(floor, floor[0] + math.tan(math.radians(mean_angle)) * x * L)
@@ -242,45 +436,221 @@ def _plan(cfg):
         poured = area_to_heap + r["rise"] * L
         duration = poured / J
     need = float(np.max(np.maximum(initial, floor[0] + slope * x * L))) + poured / L + 5.0
-    return dict(floor=floor, initial=initial, duration=duration, poured=poured, need=need)
+    return dict(floor=floor, initial=initial, duration=duration, poured=poured, need=need,
+                area_to_heap=area_to_heap)
 
 
-def _resolve_silo(cfg):
+def available_memory():
+    """Bytes of memory available to this process (MemAvailable, a cgroup limit), or None."""
+    found = []
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    found.append(int(line.split()[1]) * 1024)
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    if not found:
+        try:
+            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        except (AttributeError, ValueError, OSError):
+            pass
+    try:  # a container's limit (cgroup v2)
+        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+        if limit.isdigit():
+            used = Path("/sys/fs/cgroup/memory.current").read_text().strip()
+            found.append(max(int(limit) - int(used), 0))
+    except (OSError, ValueError):
+        pass
+    return min(found) if found else None
+
+
+def _steps(length, nx, J, cfl, gamma_dt, duration):
+    """Time steps of a run (config units: d, 1/gamma): duration / dt.
+
+    ``dt = min(cfl dx / v, gamma_dt / gamma, cfl dx / (gamma R))`` with
+    ``R ~ J / v`` the rolling layer at the pour point (:func:`stable_dt`).
+    """
+    dx = length / nx
+    dt = min(cfl * dx, gamma_dt, cfl * dx / max(J, 1e-300))
+    return duration / dt
+
+
+def _sizes(nx, ny, frames, vtk):
+    cells = nx * ny
+    frame = 7 * 8 * cells + 7 * 8 * nx + 4096          # 7 cell arrays + the surface line
+    checkpoint = 3 * 8 * cells + 8 * 8 * nx + 4096     # vol1, vol2, tsum + the 1-D state
+    memory = 10 * 8 * cells + 40 * 8 * nx + checkpoint + frame
+    disk = checkpoint * 2 + ((frames + 1) * frame if vtk else 0)  # + a checkpoint's temp file
+    return dict(nx=nx, ny=ny, cells=cells, memory_bytes=memory, frame_bytes=frame,
+                checkpoint_bytes=checkpoint, frames=frames, disk_bytes=disk)
+
+
+def estimate(cfg):
+    """Resources of a resolved config, before anything is allocated.
+
+    Returns a dict: ``nx``, ``ny``, ``cells`` (nx ny), ``steps`` (estimated
+    time steps), ``memory_bytes`` (the deposit's float64 (ny, nx) arrays,
+    ten counted for the working copies, plus a checkpoint and a frame),
+    ``frame_bytes`` (one ParaView frame: 7 cell arrays and the surface
+    line), ``checkpoint_bytes``, ``frames`` and ``disk_bytes`` (every frame
+    when ``run.vtk``, plus the checkpoint).
+    """
     s, f, r = cfg["silo"], cfg["feed"], cfg["run"]
-    checks = [("silo.length", s["length"] > 0, "must be > 0"),
-              ("silo.nx", s["nx"] >= 3, "must be >= 3"),
-              ("silo.surface_layer", s["surface_layer"] > 0, "must be > 0"),
+    plan = _plan(cfg)
+    out = _sizes(s["nx"], s["ny"], r["frames"], r["vtk"])
+    out["steps"] = int(math.ceil(_steps(s["length"], s["nx"], f["J1"] + f["J2"], r["cfl"],
+                                        r["gamma_dt"], plan["duration"])))
+    return out
+
+
+def _gb(n):
+    return f"{n / 1e9:.3g} GB"
+
+
+def _check_steps(cfg, area):
+    """Refuse a run of more than LIMITS['steps'] time steps, naming the key that made it long."""
+    s, f, r = cfg["silo"], cfg["feed"], cfg["run"]
+    L, nx, J = s["length"], s["nx"], f["J1"] + f["J2"]
+
+    def steps(L=L, nx=nx, J=J, cfl=r["cfl"], gamma_dt=r["gamma_dt"], rise=r["rise"],
+              duration=r["duration"]):
+        d = duration if duration is not None else (area + rise * L) / J
+        return _steps(L, nx, J, cfl, gamma_dt, d)
+
+    total = steps()
+    if total <= LIMITS["steps"]:
+        return
+    defaults = {k: SCHEMA["run"][k][1] for k in ("rise", "cfl", "gamma_dt")}
+    # each suspect: the factor by which the steps would drop at the key's usual value
+    blame = []
+    if r["duration"] is not None:
+        blame.append(("run.duration", total / steps(duration=None, rise=defaults["rise"])))
+    else:
+        blame.append(("run.rise", total / steps(rise=min(r["rise"], defaults["rise"]))))
+    blame.append(("feed.J1" if f["J1"] >= f["J2"] else "feed.J2", total / steps(J=1.0)))
+    blame.append(("silo.nx", total / steps(nx=min(nx, max(3, int(2 * L))))))
+    blame.append(("run.cfl", total / steps(cfl=max(r["cfl"], defaults["cfl"]))))
+    blame.append(("run.gamma_dt", total / steps(gamma_dt=max(r["gamma_dt"],
+                                                              defaults["gamma_dt"]))))
+    key = max(blame, key=lambda kv: kv[1])[0]
+    section, name = key.split(".")
+    raise ConfigError(f"{key} = {quote(cfg[section][name])}: the run would take about "
+                      f"{total:.3g} time steps, more than the limit of {LIMITS['steps']:.3g} "
+                      "(lower run.rise or run.duration, or coarsen silo.nx)")
+
+
+def _check_memory(cfg, ny, ny_key, lower=False):
+    """Refuse a deposit that does not fit in the available memory (``lower``: ny a lower bound)."""
+    s, r = cfg["silo"], cfg["run"]
+    nx = s["nx"]
+    need = _sizes(nx, ny, r["frames"], r["vtk"])["memory_bytes"]
+    avail = available_memory()
+    if avail is None or need <= avail:
+        return
+    height = s["height"] if s["height"] is not None else ny / 2.0
+    # the finer direction (cells per grain size) is the one that is too large
+    key = "silo.nx" if nx / s["length"] > ny / max(height, 1e-300) else ny_key
+    section, name = key.split(".")
+    raise ConfigError(f"{key} = {quote(cfg[section][name])}: {nx} x {ny} deposit cells need "
+                      f"{'at least' if lower else 'about'} {_gb(need)} of memory, this machine has {_gb(avail)} available")
+
+
+def _resolve_silo(cfg, base_dir=None):
+    s, f, r = cfg["silo"], cfg["feed"], cfg["run"]
+    lim = LIMITS
+    checks = [("silo.length", 0 < s["length"] <= lim["length"],
+               f"must lie in (0, {lim['length']:g}] grain sizes"),
+              ("silo.nx", 3 <= s["nx"] <= lim["cells_1d"],
+               f"must lie in [3, {lim['cells_1d']}]"),
+              ("silo.surface_layer", 0 < s["surface_layer"] <= lim["surface_layer"],
+               f"must lie in (0, {lim['surface_layer']:g}] grain sizes"),
               ("silo.initial", s["initial"] in ("empty", "heap"), "must be 'empty' or 'heap'"),
               ("feed.J1", f["J1"] >= 0, "must be >= 0"), ("feed.J2", f["J2"] >= 0, "must be >= 0"),
+              ("feed.J1", f["J1"] <= lim["influx"], f"must be <= {lim['influx']:g} v d"),
+              ("feed.J2", f["J2"] <= lim["influx"], f"must be <= {lim['influx']:g} v d"),
               ("run.rise", r["rise"] > 0, "must be > 0"),
-              ("run.frames", r["frames"] >= 1, "must be >= 1"),
-              ("run.checkpoint_seconds", r["checkpoint_seconds"] >= 0, "must be >= 0"),
+              ("run.rise", r["rise"] <= lim["rise"], f"must be <= {lim['rise']:g} grain sizes"),
+              ("run.frames", 1 <= r["frames"] <= lim["frames"],
+               f"must lie in [1, {lim['frames']}]"),
+              ("run.checkpoint_seconds", 0 <= r["checkpoint_seconds"] <= lim["checkpoint_seconds"],
+               f"must lie in [0, {lim['checkpoint_seconds']:g}]"),
               ("run.cfl", 0 < r["cfl"] <= 0.5, "must lie in (0, 0.5]"),
               ("run.gamma_dt", 0 < r["gamma_dt"] <= 0.5, "must lie in (0, 0.5]"),
               ("run.backend", r["backend"] in ("numba", "fipy"), "must be 'numba' or 'fipy'")]
     for key, ok, why in checks:
         if not ok:
             section, name = key.split(".")
-            raise ConfigError(f"{key} = {cfg[section][name]!r}: {why}")
-    if f["J1"] + f["J2"] <= 0:
-        raise ConfigError(f"feed.J2 = {f['J2']!r}: J1 + J2 must be > 0")
+            raise ConfigError(f"{key} = {quote(cfg[section][name])}: {why}")
+    J = f["J1"] + f["J2"]
+    if J < lim["min_influx"]:
+        key = "feed.J1" if f["J1"] > f["J2"] else "feed.J2"
+        raise ConfigError(f"{key} = {quote(f[key[5:]])}: J1 + J2 = {J:.3g} must be >= "
+                          f"{lim['min_influx']:g} v d (the fill would never end)")
     if s["heap_angle"] is not None and not 0 < s["heap_angle"] < 90:
-        raise ConfigError(f"silo.heap_angle = {s['heap_angle']!r}: degrees in (0, 90)")
-    if r["duration"] is not None and r["duration"] <= 0:
-        raise ConfigError(f"run.duration = {r['duration']!r}: must be > 0")
+        raise ConfigError(f"silo.heap_angle = {quote(s['heap_angle'])}: degrees in (0, 90)")
+    if r["duration"] is not None and not 0 < r["duration"] <= lim["duration"]:
+        raise ConfigError(f"run.duration = {quote(r['duration'])}: must lie in "
+                          f"(0, {lim['duration']:g}] (1/gamma)")
+    if s["height"] is not None and not 0 < s["height"] <= lim["height"]:
+        raise ConfigError(f"silo.height = {quote(s['height'])}: must lie in "
+                          f"(0, {lim['height']:g}] grain sizes")
+    if s["ny"] is not None and not 1 <= s["ny"] <= lim["cells_1d"]:
+        raise ConfigError(f"silo.ny = {quote(s['ny'])}: must lie in [1, {lim['cells_1d']}]")
+    # the geometry file: found, a small regular file, a valid floor (a few points only)
+    path, stored = _geometry_source(s["geometry"], base_dir)
+    _floor_points(path, s["geometry"])
+    s["geometry"] = stored
+    # before any array of nx: lower bounds of the steps (no heap area) and of the rows
+    _check_steps(cfg, 0.0)
+    poured_lb = r["duration"] * J if r["duration"] is not None else r["rise"] * s["length"]
+    ny_key = _rows_key(cfg, poured_lb)
+    ny_lb = (s["ny"] if s["ny"] is not None else
+             int(math.ceil(2 * (s["height"] if s["height"] is not None
+                                else poured_lb / s["length"] + 5.0))))
+    _check_memory(cfg, max(ny_lb, 1), ny_key, lower=s["ny"] is None and s["height"] is None)
     plan = _plan(cfg)
+    _check_steps(cfg, plan["area_to_heap"])
     if s["height"] is None:
-        s["height"] = float(math.ceil(plan["need"]))
+        height = float(math.ceil(plan["need"]))
+        if height > lim["height"]:
+            key = _height_key(cfg, plan["poured"])
+            section, name = key.split(".")
+            raise ConfigError(f"{key} = {quote(cfg[section][name])}: the deposit would be "
+                              f"{height:.3g} grain sizes high, more than {lim['height']:g}")
+        s["height"] = height
     elif s["height"] < plan["need"]:
-        raise ConfigError(f"silo.height = {s['height']!r}: the fill needs about "
+        raise ConfigError(f"silo.height = {quote(s['height'])}: the fill needs about "
                           f"{math.ceil(plan['need'])} grain sizes (poured {plan['poured']:.4g} "
                           f"over L = {s['length']:g} plus the slope); raise it or lower run.rise")
     if s["ny"] is None:
-        s["ny"] = int(math.ceil(2 * s["height"]))
-    elif s["ny"] < 1:
-        raise ConfigError(f"silo.ny = {s['ny']!r}: must be >= 1")
-    if s["nx"] * s["ny"] > 2e7:
-        raise ConfigError(f"silo.ny = {s['ny']!r}: {s['nx']} x {s['ny']} deposit cells is too many")
+        ny = int(math.ceil(2 * s["height"]))
+        if ny > lim["cells_1d"]:
+            key = ny_key
+            section, name = key.split(".")
+            raise ConfigError(f"{key} = {quote(cfg[section][name])}: the deposit would need "
+                              f"{ny} cell rows, more than {lim['cells_1d']}")
+        _check_memory(cfg, ny, ny_key)
+        s["ny"] = ny
+    else:
+        _check_memory(cfg, s["ny"], ny_key)
+
+
+def _rows_key(cfg, poured):
+    """The key that sets the number of cell rows: silo.ny, else what sets the height."""
+    return "silo.ny" if cfg["silo"]["ny"] is not None else _height_key(cfg, poured)
+
+
+def _height_key(cfg, poured):
+    """The key that sets the deposit's height: silo.height, run.rise (duration) or silo.length."""
+    s, r = cfg["silo"], cfg["run"]
+    if s["height"] is not None:
+        return "silo.height"
+    # the default height is the slope (about L) plus the poured volume over L
+    if poured / s["length"] >= s["length"]:
+        return "run.duration" if r["duration"] is not None else "run.rise"
+    return "silo.length"
 
 
 def build(cfg):

@@ -1,12 +1,23 @@
 """The main job: run a configured silo fill into an output directory.
 
-The directory receives ``config.toml`` (the fully resolved config that
-reproduces the run), the ParaView series, ``checkpoint.npz`` (rewritten
-atomically at a frame once ``run.checkpoint_seconds`` of wall time have
-passed since the last one, and on SIGINT/SIGTERM), and at the end
-``metrics.json``, ``deposit.png`` and ``profiles.png`` (unless ``run.pictures``
-is false).  Everything is
-checked before anything is written.
+The directory is the package's own (a marker file ``.fipy-granular`` is
+written first, :mod:`fipy_granular.io.outdir`) and is locked while the job
+writes into it.  In order, it receives:
+
+1. ``config.toml`` (the fully resolved config that reproduces the run) and
+   ``checkpoint.npz`` at t = 0;
+2. the ParaView series (a frame at each of ``run.frames`` equal intervals),
+   and checkpoints once ``run.checkpoint_seconds`` of wall time have passed
+   since the last one, and on SIGINT/SIGTERM;
+3. at the end ``metrics.json``, ``deposit.png`` and ``profiles.png`` (unless
+   ``run.pictures`` is false), and only then a checkpoint marked complete.
+
+So a job killed at any moment leaves a directory that ``--resume`` continues:
+from the last checkpoint, taking exactly the steps and writing exactly the
+frames of an uninterrupted run; a run whose results are missing gets them.
+Every check happens before anything is written.  Time belongs to a
+:class:`~fipy_granular.controller.Controller`; this module only wires the
+handlers (frames, checkpoints, progress, signals) to it.
 """
 
 import json
@@ -20,15 +31,22 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .analysis import layers, segregation_front
-from .config import ConfigError, build, config_hash, load, resolve, to_toml
-from .io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from .io.vtk import atomic_write_text
-from .silo import SimulationError
+from .config import build, config_hash, estimate, load, resolve, to_toml
+from .controller import Controller, frame_times
+from .errors import CheckpointError, ConfigError, SimulationError, WriteError
+from .io.checkpoint import load_checkpoint, save_checkpoint
+from .io.outdir import OutputDirectory
+from .io.vtk import VTKSeries, atomic_write_text
 
-__all__ = ["run_job", "Interrupted", "metrics", "summarise", "CHECKPOINT_FORMAT"]
+__all__ = ["run_job", "dry_run", "Interrupted", "metrics", "summarise", "CHECKPOINT_FORMAT"]
 
-CHECKPOINT_FORMAT = 1
+#: seconds between progress log lines when not on a terminal
+_LOG_SECONDS = 30.0
+#: wall seconds of stepping before the first estimate of the time left
+_ETA_AFTER = 0.5
+
+#: version of the checkpoint layout (2: frames and frame_means owned by the controller)
+CHECKPOINT_FORMAT = 2
 
 
 class Interrupted(Exception):
@@ -36,48 +54,68 @@ class Interrupted(Exception):
 
 
 class _Progress:
-    """A tqdm bar on a terminal, periodic log lines otherwise, nothing when quiet."""
+    """A tqdm bar on a terminal, a log line every 30 s otherwise, nothing when quiet.
 
-    def __init__(self, until, gamma, d, quiet=False, stream=None):
+    The time left is the simulated time left over the simulation's pace
+    since this progress started (simulated time per wall second, frames and
+    checkpoints included), so it holds from the first update on, and for a
+    resumed run as well.
+    """
+
+    def __init__(self, until, gamma, d, t_start, h_start, quiet=False, stream=None):
         self.until, self.gamma, self.d = until, gamma, d
         self.stream = sys.stderr if stream is None else stream
         self.quiet = quiet
         self.bar = None
         self.start = time.monotonic()
-        self.last_log = -math.inf
-        self.h0 = None
+        self.t_start = t_start
+        self.h_start = h_start
+        self.last_log = self.start
         if not quiet and self.stream.isatty():
             try:
                 from tqdm import tqdm
                 # a tty that reports no size (0 x 0) would hide the bar: fall back
                 size = shutil.get_terminal_size((100, 24))
-                self.bar = tqdm(total=round(until * gamma, 6), unit="t", file=self.stream,
+                self.bar = tqdm(total=round(until * gamma, 6), initial=round(t_start * gamma, 6),
+                                unit="t", file=self.stream,
                                 ncols=size.columns if size.columns > 0 else 100,
                                 nrows=size.lines if size.lines > 1 else 24,
-                                bar_format="{l_bar}{bar}| t {n:.0f}/{total:.0f} "
-                                           "[{elapsed}<{remaining}] {postfix}")
+                                bar_format="{l_bar}{bar}| t {n:.0f}/{total:.0f} {postfix}")
             except ImportError:  # progress bars are optional
                 self.bar = None
+
+    @property
+    def elapsed(self):
+        """Wall seconds since the job started stepping."""
+        return time.monotonic() - self.start
+
+    def eta(self, t):
+        """Seconds left at simulated time ``t`` (NaN before any progress)."""
+        elapsed = self.elapsed
+        if t <= self.t_start or elapsed < _ETA_AFTER:
+            return math.nan
+        return (self.until - t) * elapsed / (t - self.t_start)
 
     def __call__(self, silo):
         if self.quiet:
             return
-        if self.h0 is None:
-            self.h0 = float(np.mean(silo.h))
-        rise = (float(np.mean(silo.h)) - self.h0) / self.d
+        rise = (float(np.mean(silo.h)) - self.h_start) / self.d
         done = silo.t / self.until if self.until > 0 else 1.0
+        eta = self.eta(silo.t)
+        eta_text = "?" if not math.isfinite(eta) else f"{eta:.0f} s"
         if self.bar is not None:
             self.bar.n = round(silo.t * self.gamma, 6)
-            self.bar.set_postfix_str(f"mean rise {rise:.1f} d, {silo.steps} steps", refresh=False)
+            self.bar.set_postfix_str(f"mean rise {rise:.1f} d, {silo.steps} steps, "
+                                     f"{self.elapsed:.0f} s elapsed, ~{eta_text} left",
+                                     refresh=False)
             self.bar.refresh()
             return
         now = time.monotonic()
-        if now - self.last_log >= 30.0 or done >= 1.0:
-            elapsed = now - self.start
-            eta = elapsed * (1 - done) / done if done > 0 else math.nan
+        if now - self.last_log >= _LOG_SECONDS or done >= 1.0:
             print(f"[fipy-granular] t = {silo.t * self.gamma:.1f}/{self.until * self.gamma:.1f} "
                   f"({100 * done:.0f}%), mean rise {rise:.1f} d, {silo.steps} steps, "
-                  f"{elapsed:.0f} s elapsed, ~{eta:.0f} s left", file=self.stream, flush=True)
+                  f"{self.elapsed:.0f} s elapsed, ~{eta_text} left", file=self.stream,
+                  flush=True)
             self.last_log = now
 
     def close(self):
@@ -85,43 +123,104 @@ class _Progress:
             self.bar.close()
 
 
-def _meta(cfg, silo, complete, frames):
+def _meta(cfg, silo, complete, frames, frame_means, elapsed, h_start):
     return dict(version=__version__, format=CHECKPOINT_FORMAT, config_hash=config_hash(cfg),
-                t=silo.t, steps=silo.steps, complete=complete, frames=frames,
-                wall_time=silo.wall_time)
+                t=silo.t, steps=silo.steps, complete=complete, frames=list(frames),
+                frame_means=[list(m) for m in frame_means], wall_time=silo.wall_time,
+                elapsed=elapsed, h_start=h_start)
 
 
-def _prepare_directory(output, overwrite, resume):
-    out = Path(output)
-    if resume:
-        return out
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        if not overwrite:
-            raise ConfigError(f"output = {str(out)!r}: exists and is not empty; give "
-                              "--overwrite to replace it or --resume to continue it")
-    return out
+def _checkpoint_bytes(spec):
+    """The largest checkpoint this run can write: its arrays, the meta (UTF-32) and zip overhead."""
+    from .io.checkpoint import META_MAX_CHARS
+    data = sum(8 * max(int(np.prod(shape)), 1) for shape, *_ in spec.values())
+    return int(1.1 * data) + 4 * META_MAX_CHARS + 2**16
 
 
-def _resume_state(cfg, out):
-    """The config and checkpoint of an existing run directory (checked)."""
+def _check_meta(meta, times, where):
+    """The untrusted meta of a checkpoint: types, frames on this run's frame times."""
+    def bad(what):
+        return CheckpointError(f"resume = {where!r}: checkpoint {what}")
+    if not isinstance(meta, dict):
+        raise bad("meta is not a table")
+    if meta.get("format") != CHECKPOINT_FORMAT or not isinstance(meta.get("version"), str) \
+            or meta["version"].split(".")[:2] != __version__.split(".")[:2]:
+        raise CheckpointError(f"resume = {where!r}: checkpoint written by fipy_granular "
+                              f"{str(meta.get('version'))[:20]} (format "
+                              f"{str(meta.get('format'))[:20]}), this is {__version__} (format "
+                              f"{CHECKPOINT_FORMAT}): not compatible")
+    frames = meta.get("frames", [])
+    if not isinstance(frames, list) or len(frames) > len(times):
+        raise bad("frames: not a list of this run's frame times")
+    for t, want in zip(frames, times):
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or \
+                not math.isclose(t, want, rel_tol=1e-12, abs_tol=1e-300):
+            raise bad("frames: not this run's frame times")
+    means = meta.get("frame_means", [])
+    if not isinstance(means, list) or len(means) > len(frames) or not all(
+            isinstance(m, list) and len(m) == 2 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                for v in m) for m in means):
+        raise bad("frame_means: not pairs of finite numbers, one per frame")
+    h = meta.get("h_start", 0.0)
+    if isinstance(h, bool) or not isinstance(h, (int, float)) or not math.isfinite(h):
+        raise bad("h_start: not a finite height")
+    for key in ("wall_time", "elapsed"):
+        v = meta.get(key, 0.0)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < 1e12:
+            raise bad(f"{key}: not a number of seconds")
+    if not isinstance(meta.get("complete", False), bool):
+        raise bad("complete: not true or false")
+
+
+def _resume_state(cfg, out, silo_spec_of):
+    """The config, checkpoint state and meta of an existing run directory, all checked."""
     cfg_path, ckpt = out / "config.toml", out / "checkpoint.npz"
-    if not cfg_path.exists() or not ckpt.exists():
+    if not cfg_path.is_file() or not ckpt.is_file():
         raise ConfigError(f"resume = {str(out)!r}: no config.toml and checkpoint.npz there")
     stored = load(cfg_path)
     if cfg is not None and config_hash(cfg) != config_hash(stored):
         raise CheckpointError(f"resume = {str(out)!r}: the checkpoint was made by a different "
                               "config (compare with its config.toml); run without --resume or "
                               "with that config")
-    state, meta = load_checkpoint(ckpt)
-    if meta.get("format") != CHECKPOINT_FORMAT or str(meta.get("version", "")).split(".")[:2] \
-            != __version__.split(".")[:2]:
-        raise CheckpointError(f"resume = {str(out)!r}: checkpoint written by fipy_granular "
-                              f"{meta.get('version')} (format {meta.get('format')}), this is "
-                              f"{__version__} (format {CHECKPOINT_FORMAT}): not compatible")
+    spec = silo_spec_of(stored)
+    state, meta = load_checkpoint(ckpt, spec=spec, max_bytes=_checkpoint_bytes(spec))
+    times = frame_times(_until(stored), frames=stored["run"]["frames"])
+    _check_meta(meta, times, str(out))
     if meta.get("config_hash") != config_hash(stored):
         raise CheckpointError(f"resume = {str(out)!r}: checkpoint and config.toml do not belong "
                               "together")
+    if not 0 <= state["t"] <= times[-1]:
+        raise CheckpointError(f"resume = {str(out)!r}: checkpoint time {state['t']!r} outside "
+                              f"the run [0, {times[-1]:g}]")
     return stored, state, meta
+
+
+def _until(cfg):
+    from .config import _plan
+    return _plan(cfg)["duration"] / cfg["mixture"]["gamma"]
+
+
+def _spec_of(cfg):
+    """The checkpoint spec of the silo a config builds, without building it."""
+    from .silo import Silo
+    s = cfg["silo"]
+    fake = Silo.__new__(Silo)
+    fake.nx, fake.ny = s["nx"], s["ny"]
+    return Silo.state_spec(fake)
+
+
+def _check_disk(cfg, out):
+    """Refuse a run whose frames and checkpoints cannot fit on the disk (before writing)."""
+    need = estimate(cfg)["disk_bytes"]
+    probe = out if out.exists() else next((p for p in out.resolve().parents if p.exists()), None)
+    if probe is None:
+        return
+    free = shutil.disk_usage(probe).free
+    if need > free:
+        raise ConfigError(f"run.frames = {cfg['run']['frames']!r}: the output needs about "
+                          f"{need / 1e9:.3g} GB, {probe} has {free / 1e9:.3g} GB free; lower "
+                          "run.frames, set run.vtk = false or choose another --output")
 
 
 def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet=False,
@@ -134,69 +233,85 @@ def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet
         A config (raw or resolved); default the built-in one.  With
         ``resume`` it may be left out (the directory's config is used).
     output : path
-        The output directory.
+        The output directory: created, or the package's own (see
+        :class:`~fipy_granular.io.outdir.OutputDirectory`).
     overwrite, resume : bool
-        Replace an existing directory, or continue the run it holds.
+        Replace the files of an earlier run there, or continue it.
+    quiet : bool
+        No progress output.
+
+    Raises
+    ------
+    ConfigError, CheckpointError, OutputError
+        Bad input, found before anything is written.
+    Interrupted
+        SIGINT or SIGTERM: a checkpoint was written, ``resume`` continues.
+    SimulationError, WriteError
+        The run broke, or a write failed; the last good files are kept.
     """
-    out = _prepare_directory(output, overwrite, resume)
-    if resume:
-        cfg = None if cfg is None else resolve(cfg)
-        cfg, state, meta = _resume_state(cfg, out)
-        if meta.get("complete"):
-            raise ConfigError(f"resume = {str(out)!r}: that run is complete")
-    else:
-        cfg = resolve(cfg)
-    silo, plan = build(cfg)  # every check happens here, before any file is written
-    frames = []
-    if resume:
-        silo.restore(state)
-        silo.wall_time = float(meta.get("wall_time", 0.0))
-        frames = list(meta.get("frames", []))
-    else:
-        if out.exists() and overwrite:
-            shutil.rmtree(out)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "config.toml", to_toml(cfg))
-        save_checkpoint(out / "checkpoint.npz", silo.state(), _meta(cfg, silo, False, frames))
+    out = Path(output)
+    given = None if cfg is None else resolve(cfg)
+    if not resume:
+        cfg = resolve(given)
+        silo, plan = build(cfg)  # every check happens here, before any file is written
+        _check_disk(cfg, out)
+    mode = "resume" if resume else ("overwrite" if overwrite else "new")
+    with OutputDirectory(out, mode, kind="run"):
+        if resume:
+            cfg, state, meta = _resume_state(given, out, _spec_of)
+            if meta.get("complete") and (out / "metrics.json").is_file():
+                raise ConfigError(f"resume = {str(out)!r}: that run is complete")
+            silo, plan = build(cfg)
+            silo.restore(state)  # checked against the silo's spec and books
+            silo.wall_time = float(meta.get("wall_time", 0.0))
+            frames = [float(t) for t in meta.get("frames", [])]
+            frame_means = [tuple(m) for m in meta.get("frame_means", [])]
+            elapsed0 = float(meta.get("elapsed", 0.0))
+            h_start = float(meta.get("h_start", 0.0))
+        else:
+            atomic_write_text(out / "config.toml", to_toml(cfg))
+            frames, frame_means, elapsed0 = [], [], 0.0
+            h_start = float(np.mean(silo.h))
+            save_checkpoint(out / "checkpoint.npz", silo.state(),
+                            _meta(cfg, silo, False, frames, frame_means, 0.0, h_start))
+        return _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, stream)
 
-    d, gamma = plan["grain_size"], plan["gamma"]
-    progress = _Progress(plan["until"], gamma, d, quiet=quiet, stream=stream)
-    stop = {"signal": None}
-    frame_means = [(float(m[0]), float(m[1])) for m in meta.get("frame_means", [])] if resume else []
 
-    def on_signal(signum, _frame):
-        stop["signal"] = signum
+def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, stream):
+    times = frame_times(plan["until"], frames=cfg["run"]["frames"])
+    ctl = Controller(silo, times, frames_done=len(frames))
+    silo.advance(silo.t, max_steps=0)  # compile (or load) the kernels before timing
+    progress = _Progress(plan["until"], plan["gamma"], plan["grain_size"], silo.t, h_start,
+                         quiet=quiet, stream=stream)
 
-    def check(s):
-        progress(s)
-        if stop["signal"] is not None:
-            raise Interrupted(stop["signal"])
+    def checkpoint(s, complete=False):
+        save_checkpoint(out / "checkpoint.npz", s.state(),
+                        _meta(cfg, s, complete, frames, frame_means,
+                              elapsed0 + progress.elapsed, h_start))
 
-    last_checkpoint = [time.monotonic()]
+    if cfg["run"]["vtk"]:
+        writer = VTKSeries(out, frames=frames)
+        ctl.add_frame_handler(lambda s, k: writer.write(s))
 
-    def on_frame(s):
+    def record(s, k):
         frames.append(s.t)
-        frame_means.append((s.t, float(np.mean(s.h))))
-        if time.monotonic() - last_checkpoint[0] >= cfg["run"]["checkpoint_seconds"]:
-            m = _meta(cfg, s, False, frames)
-            m["frame_means"] = frame_means
-            save_checkpoint(out / "checkpoint.npz", s.state(), m)
-            last_checkpoint[0] = time.monotonic()
+        if k > 0:
+            frame_means.append((s.t, float(np.mean(s.h))))
+    ctl.add_frame_handler(record)
+    ctl.add_wall_handler(progress, 0.0)
+    ctl.add_wall_handler(checkpoint, cfg["run"]["checkpoint_seconds"])
 
     old = {}
     for sig in (signal.SIGINT, signal.SIGTERM):
         try:
-            old[sig] = signal.signal(sig, on_signal)
+            old[sig] = signal.signal(sig, lambda signum, _frame: ctl.request_stop(signum))
         except ValueError:  # not the main thread: no signal handling
             pass
     try:
-        silo.run(until=plan["until"], output=out if cfg["run"]["vtk"] else None,
-                 every=plan["every"], progress=check, on_frame=on_frame)
-    except Interrupted:
-        m = _meta(cfg, silo, False, frames)
-        m["frame_means"] = frame_means
-        save_checkpoint(out / "checkpoint.npz", silo.state(), m)
-        raise
+        status = ctl.run()
+        checkpoint(silo)  # the final state (or the one at the stop), not yet complete
+        if status == "stopped":
+            raise Interrupted(ctl.stop_reason)
     except SimulationError as exc:
         raise SimulationError(f"{exc}; the last good checkpoint is in {out / 'checkpoint.npz'}") \
             from None
@@ -205,85 +320,126 @@ def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet
         for sig, handler in old.items():
             signal.signal(sig, handler)
 
+    # results first, then the mark of completion
     result = metrics(silo, cfg, frame_means)
-    m = _meta(cfg, silo, True, frames)
-    m["frame_means"] = frame_means
-    save_checkpoint(out / "checkpoint.npz", silo.state(), m)
+    result["elapsed_s"] = elapsed0 + progress.elapsed
+    result.setdefault("units", {})["elapsed_s"] = "s: wall time of the job, writing included"
     if cfg["run"]["pictures"]:
-        from .plotting import deposit_figure, profiles_figure
-        deposit_figure(silo, out / "deposit.png")
-        profiles_figure(silo, out / "profiles.png")
+        _pictures(silo, out)
     atomic_write_text(out / "metrics.json", json.dumps(result, indent=2, default=float) + "\n")
+    checkpoint(silo, complete=True)
     return result
 
 
-def _clean(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    return value
+def _pictures(silo, out):
+    from .plotting import deposit_figure, profiles_figure
+    for name, draw in (("deposit.png", deposit_figure), ("profiles.png", profiles_figure)):
+        try:
+            draw(silo, out / name)
+        except WriteError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a picture must not lose the run
+            raise WriteError(f"{name}: drawing failed ({type(exc).__name__}: "
+                             f"{str(exc).splitlines()[0][:80] if str(exc) else ''}); the run is "
+                             f"in {out / 'checkpoint.npz'}: `--resume` retries, or set "
+                             "run.pictures = false") from None
 
 
 def metrics(silo, cfg, frame_means=()):
-    """Numbers that describe a finished run, in grain sizes and 1/gamma."""
-    d, g = silo.mixture.grain_size, silo.mixture.gamma
-    w = silo.rise_rate
-    measured = math.nan
-    tail = [(t, h) for t, h in frame_means if t >= 0.75 * silo.t]
-    if len(tail) >= 2:
-        ts, hs = np.array(tail).T
-        measured = float(np.polyfit(ts, hs, 1)[0])
-    front = segregation_front(silo.deposit)
-    top = float(silo.h[silo.nx // 2])
-    floor = float(silo.deposit.floor[silo.nx // 2])
-    lay = layers(silo.deposit, silo.length / 2, min_swing=0.5,
-                 y_range=(floor + 0.25 * (top - floor), top))
-    balance = silo.mass_balance()
-    for sp in balance.values():
-        for k in ("poured", "rolling", "deposited"):
-            sp[k] = sp[k] / d**2
-    return _clean(dict(
-        t=silo.t * g, steps=silo.steps, wall_time_s=silo.wall_time, grain_size=d,
-        config_hash=config_hash(cfg), mass_balance=balance,
-        rise_rate=dict(measured=measured / (d * g), expected=w / (d * g),
-                       note="d(mean h)/dt over the last quarter of the run, grain sizes per 1/gamma"),
-        segregation_front=dict(y=front["y"] / d, position=front["position"] / d,
-                               width=front["width"] / d, phi_wall=front["phi_wall"],
-                               phi_pour=front["phi_pour"]),
-        layers=dict(x=silo.length / 2 / d, count=lay["count"],
-                    wavelength=lay["wavelength"] / d, swing=lay["swing"]),
-    ))
+    """Numbers that describe a finished run, each with its unit (see ``units``)."""
+    from .analysis import run_metrics
+    return run_metrics(silo, frame_means, config_hash=config_hash(cfg))
+
+
+def dry_run(cfg=None, measure=True):
+    """What a run would cost, without running it: lines for ``fipy-granular run --dry-run``.
+
+    Cells, steps (an estimate from the step limits), memory, disk per frame
+    and in all, and the expected time from a cost per cell and step measured
+    here on a short piece of the same fill (at most 2000 cells wide).
+    """
+    cfg = resolve(cfg)
+    est = estimate(cfg)
+    s, r = cfg["silo"], cfg["run"]
+    lines = [f"cells: {s['nx']} along the slope, deposit {s['nx']} x {s['ny']} = "
+             f"{s['nx'] * s['ny']:,}",
+             f"steps: about {est['steps']:,.0f} (duration "
+             f"{_until(cfg) * cfg['mixture']['gamma']:.6g} / gamma)",
+             f"memory: about {est['memory_bytes'] / 1e6:,.1f} MB",
+             f"disk: {est['frame_bytes'] / 1e6:,.2f} MB per frame x {r['frames'] + 1} frames"
+             f"{'' if r['vtk'] else ' (run.vtk = false: none written)'}, checkpoint "
+             f"{est['checkpoint_bytes'] / 1e6:,.2f} MB; about {est['disk_bytes'] / 1e6:,.1f} MB "
+             "in all"]
+    if measure:
+        cost = measure_cost(cfg)
+        total = cost * s["nx"] * est["steps"]
+        lines.append(f"expected time: about {total:,.1f} s ({cost * 1e9:.0f} ns per cell and "
+                     "step, measured now)")
+    return lines
+
+
+def measure_cost(cfg, seconds=0.3):
+    """Wall seconds per surface cell and step of this config's fill, measured on a short run."""
+    import copy
+    small = copy.deepcopy(cfg)
+    nx = min(cfg["silo"]["nx"], 2000)
+    small["silo"].update(nx=nx, length=cfg["silo"]["length"] * nx / cfg["silo"]["nx"],
+                         height=None, ny=None)
+    silo, plan = build(resolve(small))
+    silo.advance(silo.t, max_steps=0)  # compile first
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds and silo.t < plan["until"]:
+        steps += silo.advance(plan["until"], max_steps=200)
+    return (time.perf_counter() - start) / max(steps, 1) / nx
 
 
 def summarise(directory):
     """Lines describing an output directory (for ``fipy-granular info``)."""
     out = Path(directory)
-    if not (out / "config.toml").exists():
+    if not (out / "config.toml").is_file():
         raise ConfigError(f"directory = {str(out)!r}: not a fipy-granular output directory "
                           "(no config.toml)")
     cfg = load(out / "config.toml")
+    g = cfg["mixture"]["gamma"]
     lines = [f"run in {out}",
              f"  mixture: preset {cfg['mixture']['preset']!r}, lambda = {cfg['mixture']['lam']:g}",
              f"  silo: L = {cfg['silo']['length']:g} d, {cfg['silo']['nx']} x {cfg['silo']['ny']} "
-             f"cells, geometry {cfg['silo']['geometry']!r}, start {cfg['silo']['initial']!r}"]
-    if (out / "checkpoint.npz").exists():
-        state, meta = load_checkpoint(out / "checkpoint.npz")
-        status = "complete" if meta.get("complete") else "interrupted or running"
-        lines.append(f"  state: {status} at t = {meta['t'] * cfg['mixture']['gamma']:.6g} / gamma, "
-                     f"{meta['steps']} steps, {len(meta.get('frames', []))} frames")
-        if not meta.get("complete"):
-            lines.append(f"  resume with: fipy-granular run --resume {out}")
-    if (out / "metrics.json").exists():
-        m = json.loads((out / "metrics.json").read_text())
-        mb = m["mass_balance"]
-        lines.append(f"  mass balance: residual {mb['species1']['relative_residual']:.2e} (1), "
-                     f"{mb['species2']['relative_residual']:.2e} (2)")
-        lines.append(f"  rise rate: {m['rise_rate']['measured']} (expected "
-                     f"{m['rise_rate']['expected']:.4g}) d per 1/gamma")
-        lines.append(f"  front: width {m['segregation_front']['width']} d; layers at L/2: "
-                     f"{m['layers']['count']} pairs, wavelength {m['layers']['wavelength']} d")
-        lines.append(f"  {m['steps']} steps in {m['wall_time_s']:.2f} s")
+             f"cells, geometry {cfg['silo']['geometry']!r}, start {cfg['silo']['initial']!r}",
+             f"  feed: J1 = {cfg['feed']['J1']:g}, J2 = {cfg['feed']['J2']:g} v d"]
+    if (out / "checkpoint.npz").is_file():
+        spec = _spec_of(cfg)
+        try:
+            state, meta = load_checkpoint(out / "checkpoint.npz", spec=spec,
+                                          max_bytes=_checkpoint_bytes(spec))
+        except CheckpointError as exc:
+            lines.append(f"  checkpoint: unusable ({exc})")
+        else:
+            status = "complete" if meta.get("complete") is True else "interrupted or running"
+            lines.append(f"  state: {status} at t = {state['t'] * g:.1f} / gamma, "
+                         f"{state['steps']} steps, {len(meta.get('frames', []))} frames")
+            if meta.get("complete") is not True:
+                lines.append(f"  resume with: fipy-granular run --resume {out}")
+    if (out / "metrics.json").is_file():
+        try:
+            m = json.loads((out / "metrics.json").read_text()[:2**20])
+            lines += _metric_lines(m)
+        except (ValueError, KeyError, TypeError) as exc:
+            lines.append(f"  metrics.json: unreadable ({type(exc).__name__})")
     return lines
+
+
+def _fmt(value, digits=3):
+    return "none" if value is None else f"{value:.{digits}g}"
+
+
+def _metric_lines(m):
+    mb, lay, front, rise = m["mass_balance"], m["layers"], m["segregation_front"], m["rise_rate"]
+    return [
+        f"  mass balance: relative residual {_fmt(mb['species1']['relative_residual'], 2)} "
+        f"(species 1), {_fmt(mb['species2']['relative_residual'], 2)} (species 2)",
+        f"  rise rate: {_fmt(rise['measured'])} d per 1/gamma (expected {_fmt(rise['expected'])})",
+        f"  segregation front: width {_fmt(front['width'])} d at height {_fmt(front['y'])} d",
+        f"  layers at x = {_fmt(lay['x'])} d: {lay['count']} pairs, wavelength "
+        f"{_fmt(lay['wavelength'])} d",
+        f"  {m['steps']} steps; {_fmt(m['wall_time_s'])} s computing"
+        + (f", {_fmt(m['elapsed_s'])} s in all" if m.get("elapsed_s") is not None else "")]

@@ -25,37 +25,79 @@ __all__ = ["Mixture", "ParameterError", "COLLISION_NAMES"]
 COLLISION_NAMES = ("d1", "x1", "z1", "d2", "x2", "z2")
 
 
-from .errors import ParameterError  # noqa: E402 (re-exported: the historical home)
+from .errors import ParameterError, quote  # noqa: E402 (re-exported: the historical home)
+
+#: Bounds of the model's parameters (documented in the config SCHEMA help).
+#: Repose angles below ``MIN_ANGLE`` degrees are taken for radians given by
+#: mistake; gamma and v outside ``SCALE_RANGE`` overflow or stall the step
+#: control; rates beyond ``RATE_LIMIT`` gamma and lambda beyond ``LAM_LIMIT``
+#: make exp(-lambda) and the exchange rates meaningless (and the steps tiny).
+MIN_ANGLE = 2.0
+SCALE_RANGE = (1e-6, 1e6)
+RATE_LIMIT = 100.0
+LAM_LIMIT = 1000.0
 
 
 def _check_finite(name, value):
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} = {quote(value)}: must be a number")
     try:
         value = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {value!r}: must be a number") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(f"{name} = {quote(value)}: must be a number") from None
     if not math.isfinite(value):
-        raise ParameterError(f"{name} = {value!r}: must be finite")
+        raise ParameterError(f"{name} = {quote(value)}: must be finite")
     return value
 
 
 def _check_angle(name, degrees):
     degrees = _check_finite(name, degrees)
     if not 0.0 < degrees < 90.0:
-        raise ParameterError(f"{name} = {degrees!r}: angles are in degrees, inside (0, 90)")
+        raise ParameterError(f"{name} = {quote(degrees)}: angles are in degrees, inside (0, 90)")
+    if degrees < MIN_ANGLE:
+        raise ParameterError(f"{name} = {quote(degrees)}: angles are in degrees; {degrees:g} "
+                             f"looks like radians ({math.degrees(degrees):.1f} degrees); "
+                             f"repose angles below {MIN_ANGLE:g} degrees are refused")
     return degrees
+
+
+def _check_scale(name, value):
+    """gamma or v: > 0 and inside :data:`SCALE_RANGE`."""
+    value = _check_positive(name, value)
+    lo, hi = SCALE_RANGE
+    if not lo <= value <= hi:
+        raise ParameterError(f"{name} = {quote(value)}: must lie in [{lo:g}, {hi:g}]")
+    return value
+
+
+def _check_lam(value):
+    value = _check_nonnegative("lam", value)
+    if value > LAM_LIMIT:
+        raise ParameterError(f"lam = {quote(value)}: must be <= {LAM_LIMIT:g} (exp(-lambda) "
+                             "underflows: no percolation model left)")
+    return value
+
+
+def _check_rate(name, value, gamma):
+    """A rate in 1/time within +-RATE_LIMIT gamma."""
+    value = _check_finite(name, value)
+    if abs(value) > RATE_LIMIT * gamma:
+        raise ParameterError(f"{name} = {quote(value)}: must lie within +-{RATE_LIMIT:g} gamma "
+                             f"(gamma = {gamma:g})")
+    return value
 
 
 def _check_positive(name, value):
     value = _check_finite(name, value)
     if value <= 0.0:
-        raise ParameterError(f"{name} = {value!r}: must be > 0")
+        raise ParameterError(f"{name} = {quote(value)}: must be > 0")
     return value
 
 
 def _check_nonnegative(name, value):
     value = _check_finite(name, value)
     if value < 0.0:
-        raise ParameterError(f"{name} = {value!r}: must be >= 0")
+        raise ParameterError(f"{name} = {quote(value)}: must be >= 0")
     return value
 
 
@@ -63,7 +105,7 @@ def check_fraction(name, value):
     """Return ``value`` as a float in [0, 1] or raise :class:`ParameterError`."""
     value = _check_finite(name, value)
     if not 0.0 <= value <= 1.0:
-        raise ParameterError(f"{name} = {value!r}: must lie in [0, 1]")
+        raise ParameterError(f"{name} = {quote(value)}: must lie in [0, 1]")
     return value
 
 
@@ -127,14 +169,26 @@ class Mixture:
         angles = {name: _check_angle(name, val) for name, val in
                   (("theta11", theta11), ("theta22", theta22),
                    ("theta12", theta12), ("theta21", theta21))}
-        return cls(kind="canonical",
-                   gamma=_check_positive("gamma", gamma),
-                   v=_check_positive("v", v),
-                   lam=_check_nonnegative("lam", lam),
+        gamma = _check_scale("gamma", gamma)
+        v = _check_scale("v", v)
+        lam = _check_lam(lam)
+        x0 = _check_rate("x0", x0, gamma)
+        dx12 = _check_rate("dx12", dx12, gamma)
+        # the model divides by x_1(theta11) = x0 and x_2(theta22) (eq. xi; the
+        # exponent eta and the steady profiles): both must be positive
+        if x0 <= 0.0:
+            raise ParameterError(f"x0 = {quote(x0)}: x_1(theta11) = x0 must be > 0 (the "
+                                 "model divides by the collision rate x_1)")
+        x2_t22 = 0.5 * gamma * math.radians(angles["theta22"] - angles["theta11"]) + x0 - dx12
+        if x2_t22 <= 0.0:
+            name, val = ("dx12", dx12) if dx12 > 0.0 else ("x0", x0)
+            raise ParameterError(f"{name} = {quote(val)}: x_2(theta22) = gamma/2 (theta22 - "
+                                 f"theta11) + x0 - dx12 = {x2_t22:.4g} must be > 0 (the model "
+                                 "divides by the collision rate x_2)")
+        return cls(kind="canonical", gamma=gamma, v=v, lam=lam,
                    theta11_deg=angles["theta11"], theta22_deg=angles["theta22"],
                    theta12_deg=angles["theta12"], theta21_deg=angles["theta21"],
-                   x0=_check_finite("x0", x0), dx12=_check_finite("dx12", dx12),
-                   label=label)
+                   x0=x0, dx12=dx12, label=label)
 
     @classmethod
     def general(cls, a1, b1, x1, z1, a2, b2, x2, z2, gamma=1.0, v=1.0, lam=0.0,
@@ -149,15 +203,15 @@ class Mixture:
         fns = dict(a1=a1, b1=b1, x1=x1, z1=z1, a2=a2, b2=b2, x2=x2, z2=z2)
         for name, fn in fns.items():
             if not callable(fn):
-                raise ParameterError(f"{name} = {fn!r}: must be a function of theta (radians)")
+                raise ParameterError(f"{name} = {quote(fn)}: must be a function of theta (radians)")
             try:
                 probe = np.asarray(fn(np.array([0.5, 0.7])), dtype=float)
             except Exception as exc:  # a user function that does not run
                 raise ParameterError(f"{name}: calling it on an array of angles failed ({exc})") from None
             if probe.shape not in ((), (2,)) or not np.all(np.isfinite(probe)):
                 raise ParameterError(f"{name}: must return finite rates, one per angle")
-        return cls(kind="general", gamma=_check_positive("gamma", gamma),
-                   v=_check_positive("v", v), lam=_check_nonnegative("lam", lam),
+        return cls(kind="general", gamma=_check_scale("gamma", gamma),
+                   v=_check_scale("v", v), lam=_check_lam(lam),
                    functions=fns, label=label)
 
     @classmethod
@@ -173,8 +227,8 @@ class Mixture:
         t = {name: math.radians(_check_angle(name, val)) for name, val in
              (("theta11", theta11), ("theta22", theta22),
               ("theta12", theta12), ("theta21", theta21))}
-        gamma = _check_positive("gamma", gamma)
-        m = _check_positive("m", m)
+        gamma = _check_scale("gamma", gamma)
+        m = _check_rate("m", _check_positive("m", m), gamma)
 
         def const(th):
             return np.full(np.shape(th), m)
@@ -348,10 +402,10 @@ class Mixture:
     def swapped(self):
         """The same mixture with the labels 1 and 2 exchanged (canonical form only)."""
         if self.kind != "canonical":
-            raise ParameterError(f"kind = {self.kind!r}: swapping labels is implemented for "
+            raise ParameterError(f"kind = {quote(self.kind)}: swapping labels is implemented for "
                                  "canonical mixtures")
         if self.lam != 0.0:
-            raise ParameterError(f"lam = {self.lam!r}: percolation screens species 2 only, "
+            raise ParameterError(f"lam = {quote(self.lam)}: percolation screens species 2 only, "
                                  "so labels cannot be swapped")
         t11, t22 = math.radians(self.theta11_deg), math.radians(self.theta22_deg)
         # x_1'(theta) = x_2(theta) = gamma/2 (theta - theta22) + x0'
@@ -364,7 +418,7 @@ class Mixture:
     def with_params(self, **changes):
         """A copy with some canonical parameters changed (validated again)."""
         if self.kind != "canonical":
-            raise ParameterError(f"kind = {self.kind!r}: with_params needs a canonical mixture")
+            raise ParameterError(f"kind = {quote(self.kind)}: with_params needs a canonical mixture")
         params = self.params()
         unknown = set(changes) - set(params)
         if unknown:
@@ -376,7 +430,7 @@ class Mixture:
     def params(self):
         """Canonical parameters as a plain dict (angles in degrees)."""
         if self.kind != "canonical":
-            raise ParameterError(f"kind = {self.kind!r}: only canonical mixtures have a "
+            raise ParameterError(f"kind = {quote(self.kind)}: only canonical mixtures have a "
                                  "parameter dict")
         return dict(theta11=self.theta11_deg, theta22=self.theta22_deg,
                     theta12=self.theta12_deg, theta21=self.theta21_deg,

@@ -1,10 +1,24 @@
-"""Pictures of a run: the deposit in the cross-section and the surface profiles."""
+"""Pictures of a run: the deposit in the cross-section and the surface profiles.
+
+Every picture names the mixture (its label), the percolation strength
+lambda and the feed ``(J_1, J_2)`` (in units of ``v d``) in its title, and
+says which species is which (:func:`species_names`).  Lengths are in grain
+sizes ``d = v / gamma``, angles in degrees.  Each function writes the
+picture to ``path`` and returns the matplotlib ``Figure`` (closed; its
+texts can still be read, e.g. ``fig._suptitle.get_text()`` or
+``fig.axes[0].get_title()``).
+"""
 
 import math
 
 import numpy as np
 
-__all__ = ["deposit_figure", "profiles_figure", "steady_figure"]
+__all__ = ["deposit_figure", "profiles_figure", "steady_figure", "species_names",
+           "mixture_title"]
+
+#: a run whose deposit shows at least this many layer pairs at L/2
+#: (:func:`fipy_granular.analysis.layer_measurement`) does not tend to the steady filling
+STRATIFIED_PAIRS = 1
 
 
 def _plt():
@@ -14,17 +28,52 @@ def _plt():
     return plt
 
 
+def species_names(mixture):
+    """``("species 1 (small smooth)", "species 2 (large rough)")`` from the mixture's label.
+
+    The presets' labels read ``"<name>: <species 1> + <species 2>[, ...]"``;
+    a label that does not (``"case A: size only"``, no label) gives plain
+    ``("species 1", "species 2")``.  A swapped mixture (label ending in
+    ``"(swapped)"``) has its descriptions exchanged.
+    """
+    label = (getattr(mixture, "label", "") or "").strip()
+    swapped = label.endswith("(swapped)")
+    if swapped:
+        label = label[: -len("(swapped)")].strip()
+    desc = label.split(":", 1)[1] if ":" in label else ""
+    desc = desc.split(",", 1)[0]
+    parts = [p.strip() for p in desc.split("+")]
+    if len(parts) != 2 or not all(parts):
+        return "species 1", "species 2"
+    if swapped:
+        parts.reverse()
+    return f"species 1 ({parts[0]})", f"species 2 ({parts[1]})"
+
+
+def mixture_title(mixture, feed, first=None):
+    """Title lines: ``first`` (default the label), then lambda and the feed in v d."""
+    vd = mixture.v * mixture.grain_size
+    J1, J2 = (float(j) / vd for j in feed)
+    head = first or mixture.label or "mixture"
+    return (f"{head}\nlambda = {mixture.lam:g}, feed J1 = {J1:.4g}, J2 = {J2:.4g} v d")
+
+
 def deposit_figure(silo, path, title=None):
-    """The deposit's phi_1 in the cross-section, axes in grain sizes, floor in grey."""
+    """The deposit's phi_1 in the cross-section, axes in grain sizes, floor in grey.
+
+    ``title`` replaces the first title line (default the mixture's label);
+    lambda, the feed and the time always follow.  Returns the Figure.
+    """
     plt = _plt()
     from matplotlib.colors import ListedColormap
-    d = silo.mixture.grain_size
+    mix = silo.mixture
+    d = mix.grain_size
     dep = silo.deposit
     f = dep.fields()
     occupied = np.nan_to_num(f["fill"]) > 0.5
     phi = np.where(occupied, f["phi1"], np.nan)
     top = float(np.max(silo.h)) / d
-    fig, ax = plt.subplots(figsize=(7.5, 7.5 * min(max(top / (dep.length / d), 0.4), 1.2) + 0.8))
+    fig, ax = plt.subplots(figsize=(7.5, 7.5 * min(max(top / (dep.length / d), 0.4), 1.2) + 1.0))
     ext = [0, dep.length / d, 0, dep.height / d]
     im = ax.imshow(phi, origin="lower", extent=ext, cmap="coolwarm", vmin=0.0, vmax=1.0,
                    interpolation="nearest", aspect="equal")
@@ -35,62 +84,127 @@ def deposit_figure(silo, path, title=None):
     ax.set_ylim(0, min(dep.height / d, top * 1.08 + 1))
     ax.set_xlabel("x / d  (wall at 0, pour point at L)")
     ax.set_ylabel("height / d")
-    label = silo.mixture.label or "mixture"
-    ax.set_title(title or f"{label}\nt = {silo.t * silo.mixture.gamma:.4g} / gamma", fontsize=9)
+    ax.set_title(f"{mixture_title(mix, silo.feed, title)}, t = {silo.t * mix.gamma:.4g} / gamma",
+                 fontsize=9)
+    s1, s2 = species_names(mix)
     cb = fig.colorbar(im, ax=ax, shrink=0.8)
-    cb.set_label(r"$\phi_1$ (volume fraction of species 1)")
+    cb.set_label(rf"$\phi_1$: 1 = {s1}, 0 = {s2}", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    return path
+    return fig
+
+
+def _steady_or_reason(silo):
+    """The exact steady filling of this silo's feed, or ``(None, why it is left out)``."""
+    from .steady import steady_fill
+    J1, J2 = silo.feed
+    try:
+        prof = steady_fill(silo.mixture, silo.length, J1 / (J1 + J2), x=silo.x, flux=J1 + J2)
+    except (ArithmeticError, RuntimeError, ValueError) as exc:
+        return None, f"steady profile not computed ({type(exc).__name__})"
+    if not (np.all(np.isfinite(prof.theta)) and np.all(np.isfinite(prof.phi1))):
+        return None, "steady profile not computed (non-finite)"
+    return prof, ""
 
 
 def profiles_figure(silo, path):
-    """h, R_1, R_2, phi_1 along the slope against the steady filling (exact form)."""
+    """h, R_1 and R_2, phi_1 and theta along the slope, with the steady filling.
+
+    The steady filling (exact form, :func:`~fipy_granular.steady.steady_fill`)
+    is what a run tends to when it does not stratify.  Criterion: when the
+    deposit shows at least :data:`STRATIFIED_PAIRS` layer pair at L/2 (the
+    one :func:`~fipy_granular.analysis.layer_measurement`), the steady curves
+    are drawn faint and labelled "steady state (reached only without
+    layers)"; else as "steady state".  A steady profile
+    that cannot be computed (e.g. collision rates cut at zero, no feed) is
+    left out, and the legend says so.  Returns the Figure.
+    """
     plt = _plt()
-    from .steady import steady_fill
-    d = silo.mixture.grain_size
-    J1, J2 = silo.feed
-    steady = steady_fill(silo.mixture, silo.length, J1 / (J1 + J2), x=silo.x, flux=J1 + J2)
+    from .analysis import layer_measurement
+    mix = silo.mixture
+    d = mix.grain_size
+    s1, s2 = species_names(mix)
+    steady, reason = _steady_or_reason(silo)
+    pairs = layer_measurement(silo.deposit)["count"]
+    layered = pairs >= STRATIFIED_PAIRS
+    tag = "steady state (reached only without layers)" if layered else "steady state"
+    sty = dict(ls=":", alpha=0.55) if layered else dict(ls=":")
     x = silo.x / d
-    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    fig, axes = plt.subplots(4, 1, figsize=(7, 10), sharex=True)
+
+    def note(ax):
+        if steady is None:
+            ax.plot([], [], " ", label=reason)
+
     ax = axes[0]
     ax.plot(x, silo.h / d, "k-", label="h (run)")
-    # steady shape: integrate tan(theta) from the pour point down, matched there
-    tan = np.tan(np.clip(steady.theta, -1.4, 1.4))
-    shape = silo.h[-1] - np.concatenate([np.cumsum((tan[1:] + tan[:-1])[::-1] * 0.5 * silo.dx)[::-1],
-                                         [0.0]])
-    ax.plot(x, shape / d, "k:", label="steady shape, matched at the pour point")
+    if steady is not None:
+        # steady shape: integrate tan(theta) from the pour point down, matched there
+        tan = np.tan(np.clip(steady.theta, -1.4, 1.4))
+        shape = silo.h[-1] - np.concatenate(
+            [np.cumsum((tan[1:] + tan[:-1])[::-1] * 0.5 * silo.dx)[::-1], [0.0]])
+        ax.plot(x, shape / d, **{"color": "k", **sty},
+                label=f"{tag}: shape matched at the pour point")
+    note(ax)
     ax.set_ylabel("h / d")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     ax = axes[1]
-    ax.plot(x, silo.R1 / d, "C3-", label=r"$R_1$ (run)")
-    ax.plot(x, silo.R2 / d, "C0-", label=r"$R_2$ (run)")
-    ax.plot(x, steady.R1 / d, "C3:", label=r"$R_1$ steady")
-    ax.plot(x, steady.R2 / d, "C0:", label=r"$R_2$ steady")
+    ax.plot(x, silo.R1 / d, "C3-", label=rf"$R_1$, {s1} (run)")
+    ax.plot(x, silo.R2 / d, "C0-", label=rf"$R_2$, {s2} (run)")
+    if steady is not None:
+        ax.plot(x, steady.R1 / d, **{"color": "C3", **sty}, label=rf"$R_1$ {tag}")
+        ax.plot(x, steady.R2 / d, **{"color": "C0", **sty}, label=rf"$R_2$ {tag}")
+    note(ax)
     ax.set_ylabel("R / d")
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=7, ncol=2)
     ax = axes[2]
-    ax.plot(x, silo.phi1, "k-", label=r"$\phi_1$ at the surface (run)")
-    ax.plot(x, steady.phi1, "k:", label=r"$\phi_1$ steady (exact)")
+    ax.plot(x, silo.phi1, "k-", label=rf"$\phi_1$, fraction of {s1} at the surface (run)")
+    if steady is not None:
+        ax.plot(x, steady.phi1, **{"color": "k", **sty}, label=rf"$\phi_1$ {tag}")
+    note(ax)
     ax.set_ylim(-0.02, 1.02)
     ax.set_ylabel(r"$\phi_1$")
-    ax.set_xlabel("x / d")
-    ax.legend(fontsize=8)
-    fig.suptitle(f"surface at t = {silo.t * silo.mixture.gamma:.4g} / gamma", fontsize=10)
+    ax.legend(fontsize=7)
+    ax = axes[3]
+    ax.plot(x, np.degrees(silo.theta), "k-", label=r"$\theta$ (run, downhill face)")
+    if steady is not None:
+        ax.plot(x, np.degrees(steady.theta), **{"color": "k", **sty}, label=rf"$\theta$ {tag}")
+    note(ax)
+    # the exact steady slope falls off as -v/(gamma x) at the wall: scale to the run
+    # and to the steady slope on the upper 90% of the slope
+    shown = [np.degrees(silo.theta)]
+    if steady is not None:
+        shown.append(np.degrees(steady.theta)[silo.x >= 0.1 * silo.length])
+    shown = np.concatenate(shown)
+    shown = shown[np.isfinite(shown)]
+    if shown.size:
+        ax.set_ylim(shown.min() - 2.0, shown.max() + 2.0)
+    ax.set_ylabel(r"$\theta$ (degrees)")
+    ax.set_xlabel("x / d  (wall at 0, pour point at L)")
+    ax.legend(fontsize=7)
+    fig.suptitle(f"{mixture_title(mix, silo.feed)}\nsurface at t = {silo.t * mix.gamma:.4g} / "
+                 f"gamma; layer pairs at L/2: {pairs}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
-    return path
+    return fig
 
 
 def steady_figure(profile, path, fit=None, title=None):
-    """phi_1, phi_2 of a steady profile against x/L; optionally the fit of eq. fit."""
+    """phi_1, phi_2 of a steady profile against x/L; optionally the fit of eq. fit.
+
+    ``title`` replaces the first title line (default the mixture's label);
+    lambda and the feed (from the profile's feed fraction and flux) follow.
+    Returns the Figure.
+    """
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4))
+    mix = profile.mixture
+    s1, s2 = species_names(mix)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
     xl = profile.x / profile.length
-    ax.plot(xl, profile.phi1, "C3-", label=r"$\phi_1$")
-    ax.plot(xl, profile.phi2, "C0-", label=r"$\phi_2$")
+    ax.plot(xl, profile.phi1, "C3-", label=rf"$\phi_1$, {s1}")
+    ax.plot(xl, profile.phi2, "C0-", label=rf"$\phi_2$, {s2}")
     ax.plot(xl, profile.f, "C3--", lw=0.8, label=r"$R_1/R$")
     if fit is not None:
         eta, A, ratio, x_max = fit
@@ -101,8 +215,12 @@ def steady_figure(profile, path, fit=None, title=None):
     ax.set_ylabel("volume fraction")
     ax.set_ylim(0, 1)
     ax.legend(fontsize=8)
-    ax.set_title(title or (profile.mixture.label or "steady filling"), fontsize=9)
+    J = profile.w * profile.length
+    feed = (profile.feed_fraction * J, (1.0 - profile.feed_fraction) * J)
+    first = title or mix.label or "steady filling"
+    form = "exact" if profile.exact else "leading order"
+    ax.set_title(f"{mixture_title(mix, feed, first)} (steady filling, {form})", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
-    return path
+    return fig

@@ -12,10 +12,12 @@ small-smooth species (cases C, D), as in the paper.
 
 import math
 
+from .errors import quote
 from .mixture import Mixture, ParameterError
 
 __all__ = ["case_a", "case_b", "case_c", "case_d", "complete_segregation",
-           "stratification", "check_case", "PRESETS", "get", "describe"]
+           "stratification", "check_case", "PRESETS", "PRESET_CASES", "get", "get_builder",
+           "case_of", "describe"]
 
 _EQ_TOL = 1e-9  # degrees: "equal" angles of cases A and B
 
@@ -67,7 +69,7 @@ def _conditions(mix, case):
             out += [("a1 < x1 < x2 < a2", f["a1"] < x1 < x2 < f["a2"]),
                     ("b1 < z2 < z1 < b2", f["b1"] < z2 < z1 < f["b2"])]
     else:
-        raise ParameterError(f"case = {case!r}: must be one of 'A', 'B', 'C', 'D'")
+        raise ParameterError(f"case = {quote(case)}: must be one of 'A', 'B', 'C', 'D'")
     return out
 
 
@@ -201,16 +203,37 @@ PRESETS = {
 }
 
 
-def get(name, **overrides):
-    """The preset called ``name`` (see :data:`PRESETS`), with overrides."""
-    key = str(name).lower().replace("_", "-")
+#: name -> the case whose inequalities the preset keeps (None: no case, e.g.
+#: stratification, whose cross angles follow none of the four orderings)
+PRESET_CASES = {"case-a": "A", "case-b": "B", "case-c": "C", "case-d": "D",
+                "complete-segregation": "C", "stratification": None}
+
+
+def _key(name):
+    return str(name).lower().replace("_", "-")
+
+
+def case_of(name):
+    """The case ('A'...'D') a preset is built on, or None; :func:`check_case` checks it."""
+    get_builder(name)
+    return PRESET_CASES[_key(name)]
+
+
+def get_builder(name):
+    """The builder of the preset called ``name``; an unknown name is a :class:`ParameterError`."""
+    key = _key(name)
     if key not in PRESETS:
         import difflib
         close = ([k for k in PRESETS if k.startswith(key)]
                  or difflib.get_close_matches(key, PRESETS, n=1, cutoff=0.5))
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ParameterError(f"preset = {name!r}: unknown{hint}; known: {', '.join(PRESETS)}")
-    return PRESETS[key][0](**overrides)
+        raise ParameterError(f"preset = {quote(name)}: unknown{hint}; known: {', '.join(PRESETS)}")
+    return PRESETS[key][0]
+
+
+def get(name, **overrides):
+    """The preset called ``name`` (see :data:`PRESETS`), with overrides."""
+    return get_builder(name)(**overrides)
 
 
 def describe():

@@ -20,6 +20,7 @@ dropping the ``v/x`` terms gives the paper's leading order (eqs. theta, phii).
 
 import math
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 from numba import njit
@@ -28,7 +29,8 @@ from scipy.special import expit
 
 from .mixture import Mixture, ParameterError, check_fraction, _check_positive
 
-__all__ = ["SteadyProfile", "steady_fill", "power_law_exponent", "fit_power_law",
+__all__ = ["SteadyProfile", "steady_fill", "power_law_exponent", "power_law", "PowerLaw",
+           "fit_power_law",
            "local_exponent", "minimal_model_profile"]
 
 
@@ -263,25 +265,162 @@ def steady_fill(mixture, length, feed_fraction, x=None, exact=True, flux=1.0, po
                          eta=power_law_exponent(mixture), mixture=mixture)
 
 
-def power_law_exponent(mixture):
-    """Exponent of the power law at the bottom of the slope, ``eta = xi_12 / x_2(theta_22)``.
+@dataclass(frozen=True)
+class PowerLaw:
+    """Which species vanishes at the wall, and how (see :func:`power_law`).
 
-    For ``xi_12 > 0`` species 1 vanishes at the wall, ``R_1/R ~ A x^eta``
-    (eq. fit).  For ``xi_12 < 0`` species 2 vanishes instead and the value
-    returned is ``xi_12 / x_1(theta_11)`` (negative), the slope of
-    ``ln(R_1/R_2)`` against ``ln x`` there; ``R_2/R ~ x^(-eta)``.
+    Attributes
+    ----------
+    species : int or None
+        1 or 2, the species whose share ``R_a/R`` of the rolling phase (and
+        of the deposit, eq. fit) tends to 0 at the wall x -> 0; None if
+        neither does.
+    eta : float
+        Exponent of the power law of the vanishing species: ``R_1/R ~ A
+        x^eta`` (species 1) or ``R_2/R ~ A' x^eta`` (species 2), always >= 0;
+        NaN when no species vanishes (0 when nothing segregates).
+    f_star : float
+        The interior composition ``f* = R_1/R`` where xi vanishes (the
+        attractor of the mixed case, the watershed of the bistable one), NaN
+        when there is none.
+    case : str
+        One of ``"species 1 vanishes"``, ``"species 2 vanishes"``,
+        ``"neither vanishes: f -> f*"``, ``"both ends attract: the feed decides"``,
+        ``"no segregation: xi = 0"`` or ``"pure feed"``.
+    xi0, xi1 : float
+        The rates that decide (1/time): ``xi(0) = gamma psi_12(0) + Delta x_12``
+        taken at theta_22, and ``xi(1)`` taken at theta_11 (with percolation,
+        ``gamma psi_12(1) e + x_1 - x_2 e``, ``e = exp(-lambda)``).
+    """
+
+    species: Optional[int]
+    eta: float
+    f_star: float
+    case: str
+    xi0: float
+    xi1: float
+
+
+def _end_rates(mixture):
+    """``(xi0, x2_0, xi1, x1_1)``: xi and the cross rate at the two ends f -> 0 and f -> 1.
+
+    f -> 0: phi_1 -> 0, theta -> theta_22 and no screening; the logit slope
+    ``d ln(f/(1-f)) / d ln x -> xi0 / x_2(theta_22)``.  f -> 1: phi_1 -> 1,
+    theta -> theta_11, screening ``e = exp(-lambda)``; the slope tends to
+    ``xi1 / x_1(theta_11)``.
     """
     t11, t22, _, _ = mixture.angles
-    # species 1 vanishing: f -> 0, phi_1 -> 0, theta -> theta_22, no screening
     c = mixture.collision(t22)
-    xi = mixture.gamma * float(mixture.psi12(0.0)) + float(c["x1"] - c["x2"])
-    if xi >= 0.0:
-        return xi / float(c["x2"])
-    # species 2 vanishing: f -> 1, phi_1 -> 1, theta -> theta_11 (no screening term then)
+    xi0 = mixture.gamma * float(mixture.psi12(0.0)) + float(c["x1"] - c["x2"])
+    x2_0 = float(c["x2"])
     c = mixture.collision(t11)
-    lam_e = math.exp(-mixture.lam)
-    xi1 = mixture.gamma * float(mixture.psi12(1.0)) * lam_e + float(c["x1"] - c["x2"] * lam_e)
-    return xi1 / float(c["x1"])
+    e = math.exp(-mixture.lam)
+    xi1 = mixture.gamma * float(mixture.psi12(1.0)) * e + float(c["x1"] - c["x2"] * e)
+    return xi0, x2_0, xi1, float(c["x1"])
+
+
+def _interior_root(mixture):
+    """The f* in (0, 1) where the leading-order logit slope r(f) vanishes (phi_1 = f there)."""
+    from scipy.optimize import brentq
+
+    def r(f):
+        return float(np.asarray(_balance(mixture, f, 1.0 - f, 0.0)[1]).ravel()[0])
+    a, b = 1e-10, 1.0 - 1e-10
+    try:
+        ra, rb = r(a), r(b)
+    except (RuntimeError, ZeroDivisionError, FloatingPointError):
+        return math.nan
+    if not (math.isfinite(ra) and math.isfinite(rb)) or ra * rb > 0:
+        return math.nan
+    return float(brentq(r, a, b, xtol=1e-14, rtol=1e-13))
+
+
+def _ratio(num, den):
+    return num / den if den > 0.0 else math.nan
+
+
+def power_law(mixture, feed_fraction=None):
+    """Which species vanishes at the wall, its exponent (eq. fit), or the limit f*.
+
+    Leading order (the ``v/x`` terms dropped, eqs. theta and phii), the
+    composition ``f = R_1/R`` obeys ``x df/dx = phi_1 - f``, i.e. with
+    ``y = ln(f/(1-f))``, ``dy/d ln x = r(f)`` (see the module docstring).
+    Without percolation ``r = xi(phi_1) / (x_1 f + x_2 (1 - f))`` with
+    ``xi(phi_1) = gamma psi_12(phi_1) + Delta x_12`` (below eq. phii), so r
+    has the sign of xi.  Going down the slope (x decreasing), f moves
+    against r: towards 0 where r > 0, towards 1 where r < 0.  The ends
+    decide (MODEL.md, "Which species vanishes at the wall"):
+
+    - ``xi(0) > 0`` and ``xi(1) > 0``: species 1 vanishes, ``R_1/R ~ A x^eta``,
+      ``eta = xi(0) / x_2(theta_22)`` (eq. fit);
+    - ``xi(0) < 0`` and ``xi(1) < 0``: species 2 vanishes, ``R_2/R ~ A' x^eta``,
+      ``eta = -xi(1) / x_1(theta_11)``;
+    - ``xi(0) < 0 < xi(1)`` (psi_12 varies with phi_1): neither vanishes; f
+      tends to the attractor ``f*`` with ``xi(f*) = 0``; no power law, eta NaN;
+    - ``xi(0) > 0 > xi(1)``: both ends attract and ``f*`` separates them.
+      The feed ``f(L) = J_1/J`` decides: f never crosses f* (r vanishes
+      there, so f* is a fixed point of the flow in ln x), so a feed below f*
+      ends at f = 0 (species 1 vanishes, eta as in the first case) and a
+      feed above it at f = 1 (species 2 vanishes, eta as in the second); a
+      feed at f* stays there.  Without ``feed_fraction``: species None, eta NaN.
+
+    With percolation (lambda > 0) the same holds with r itself: ``xi(0)`` is
+    unchanged (no screening as f -> 0) and ``xi(1)`` becomes
+    ``gamma psi_12(1) e + x_1 - x_2 e``, ``e = exp(-lambda)``; ``f*`` is the
+    root of r (computed from the steady balance, so it includes screening
+    and cut rates).  A zero at an end counts with that end's sign of the
+    other (exponent 0: a marginal, slower than any power, approach).
+
+    Parameters
+    ----------
+    mixture : Mixture
+    feed_fraction : float, optional
+        ``J_1 / (J_1 + J_2)``; decides the bistable case.  A pure feed (0 or
+        1) pours one species only: nothing vanishes (case ``"pure feed"``).
+
+    Returns
+    -------
+    PowerLaw
+        ``species``, ``eta``, ``f_star``, ``case`` (and ``xi0``, ``xi1``).
+    """
+    if not isinstance(mixture, Mixture):
+        raise ParameterError(f"mixture = {mixture!r}: must be a fipy_granular.Mixture")
+    f0 = None if feed_fraction is None else check_fraction("feed_fraction", feed_fraction)
+    xi0, x2_0, xi1, x1_1 = _end_rates(mixture)
+    tol = 1e-12 * mixture.gamma
+    eta1, eta2 = _ratio(xi0, x2_0), _ratio(-xi1, x1_1)
+    if f0 in (0.0, 1.0):
+        return PowerLaw(None, math.nan, math.nan, "pure feed", xi0, xi1)
+    if abs(xi0) <= tol and abs(xi1) <= tol:
+        return PowerLaw(None, 0.0, math.nan, "no segregation: xi = 0", xi0, xi1)
+    if xi0 >= -tol and xi1 >= -tol:
+        return PowerLaw(1, max(eta1, 0.0), math.nan, "species 1 vanishes", xi0, xi1)
+    if xi0 <= tol and xi1 <= tol:
+        return PowerLaw(2, max(eta2, 0.0), math.nan, "species 2 vanishes", xi0, xi1)
+    f_star = _interior_root(mixture)
+    if xi0 < 0.0 < xi1:
+        return PowerLaw(None, math.nan, f_star, "neither vanishes: f -> f*", xi0, xi1)
+    case = "both ends attract: the feed decides"
+    if f0 is None or not math.isfinite(f_star) or abs(f0 - f_star) <= 1e-12:
+        return PowerLaw(None, math.nan, f_star, case, xi0, xi1)
+    if f0 < f_star:
+        return PowerLaw(1, eta1, f_star, case, xi0, xi1)
+    return PowerLaw(2, eta2, f_star, case, xi0, xi1)
+
+
+def power_law_exponent(mixture):
+    """Exponent of the power law at the bottom of the slope (eq. fit), signed.
+
+    From :func:`power_law` (which also says which species vanishes):
+    species 1 vanishes -> ``eta = xi_12(0) / x_2(theta_22)`` (>= 0,
+    ``R_1/R ~ A x^eta``); species 2 vanishes -> ``-eta'``, the negative
+    slope of ``ln(R_1/R_2)`` against ``ln x`` there, ``R_2/R ~ x^eta'``,
+    ``eta' = -xi_12(1) / x_1(theta_11)``; 0 when nothing segregates; NaN
+    when neither species vanishes (f -> f*) or when the feed decides (both
+    ends attract: call :func:`power_law` with ``feed_fraction``).
+    """
+    res = power_law(mixture)
+    return -res.eta if res.species == 2 else res.eta
 
 
 def local_exponent(profile):

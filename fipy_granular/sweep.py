@@ -29,10 +29,14 @@ import math
 import os
 from pathlib import Path
 
-from .config import SCHEMA, ConfigError, config_hash, read_toml, resolve
+from .config import SCHEMA, ConfigError, _geometry_source, config_hash, read_toml, resolve
+from .errors import quote
+
+#: most cases a sweep may have (checked before the cases are listed)
+MAX_CASES = 10000
 
 __all__ = ["load_sweep", "expand_cases", "sweep", "run_case", "classify_regime",
-           "SUMMARY_COLUMNS"]
+           "SUMMARY_COLUMNS", "MAX_CASES"]
 
 #: metric columns of the summary table (dotted paths into metrics.json)
 SUMMARY_COLUMNS = ("layers.count", "layers.wavelength", "layers.swing",
@@ -42,55 +46,148 @@ SUMMARY_COLUMNS = ("layers.count", "layers.wavelength", "layers.swing",
                    "mass_balance.species2.relative_residual")
 
 
-def _flatten_axes(axes, prefix=""):
+def _flatten_axes(axes, prefix="", depth=0):
     """``{"mixture": {"lam": [..]}}`` or ``{"mixture.lam": [..]}`` -> ``{"mixture.lam": [..]}``."""
+    if not isinstance(axes, dict):
+        raise ConfigError(f"sweep.axes = {quote(axes)}: must be a table of \"section.key\" = "
+                          "[values]")
     out = {}
     for key, value in axes.items():
         path = f"{prefix}{key}"
         if isinstance(value, dict):
-            out.update(_flatten_axes(value, prefix=f"{path}."))
+            if depth >= 2:
+                raise ConfigError(f"sweep.axes.{_plain(path)}: not a config key (section.key)")
+            out.update(_flatten_axes(value, prefix=f"{path}.", depth=depth + 1))
         else:
             out[path] = value
     return out
 
 
-def load_sweep(source):
-    """Read and check a sweep (a TOML path or a dict); returns a normalised dict."""
+def _plain(name):
+    text = str(name)
+    return text if len(text) <= 60 and text.replace(".", "").replace("_", "").isalnum() \
+        else quote(text)
+
+
+def _kind(value):
+    """The type class of an axis value: numbers (int or float) mix, nothing else does."""
+    if isinstance(value, bool):
+        return "boolean"
+    if isinstance(value, (int, float)):
+        return "number"
+    if isinstance(value, str):
+        return "string"
+    return type(value).__name__
+
+
+def _error_line(exc):
+    """One line ``Type: message`` of any exception (even one whose str() fails)."""
+    try:
+        text = str(exc)
+    except Exception:  # noqa: BLE001 - a hostile __str__
+        text = ""
+    lines = [line for line in text.splitlines() if line.strip()]
+    line = f"{type(exc).__name__}: {lines[0] if lines else ''}".rstrip(": ")
+    return line if len(line) <= 300 else line[:280] + f"... ({len(line)} characters)"
+
+
+def _absolute_geometry(value, base_dir):
+    """A path geometry as the absolute path the config resolves it to (names unchanged)."""
+    if not isinstance(value, str):
+        return value
+    try:
+        return _geometry_source(value, base_dir)[1]
+    except ConfigError:
+        return value  # resolve reports it
+
+
+def load_sweep(source, base_dir=None):
+    """Read and check a sweep (a TOML path or a dict); returns a normalised dict.
+
+    A sweep file gets the checks of a config file (:func:`read_toml`: a regular
+    UTF-8 file of at most 1 MiB).  Every case is resolved here, so a bad value
+    of an axis fails at load naming the axis and the value.  A path
+    ``silo.geometry`` is taken relative to the sweep file's folder (or
+    ``base_dir``) and stored absolute.
+    """
     if isinstance(source, (str, os.PathLike)):
         raw = read_toml(source, what="sweep")
-    else:
+        if base_dir is None:
+            base_dir = Path(os.fspath(source)).parent
+    elif isinstance(source, dict):
         raw = copy.deepcopy(source)
+    else:
+        raise ConfigError(f"sweep = {quote(source)}: must be a path to a TOML file or a table")
     known = {"mode", "vtk", "base", "axes"}
     for key in raw:
         if key not in known:
             import difflib
-            close = difflib.get_close_matches(key, known, n=1)
+            close = difflib.get_close_matches(str(key), known, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ConfigError(f"sweep.{key}: unknown key{hint}; known: {', '.join(sorted(known))}")
+            raise ConfigError(f"sweep.{_plain(key)}: unknown key{hint}; "
+                              f"known: {', '.join(sorted(known))}")
     mode = raw.get("mode", "product")
     if mode not in ("product", "zip"):
-        raise ConfigError(f"sweep.mode = {mode!r}: must be 'product' or 'zip'")
+        raise ConfigError(f"sweep.mode = {quote(mode)}: must be 'product' or 'zip'")
     vtk = raw.get("vtk", False)
     if not isinstance(vtk, bool):
-        raise ConfigError(f"sweep.vtk = {vtk!r}: must be true or false")
+        raise ConfigError(f"sweep.vtk = {quote(vtk)}: must be true or false")
     base = raw.get("base", {})
     if not isinstance(base, dict):
-        raise ConfigError(f"sweep.base = {base!r}: must be a table (a run config)")
+        raise ConfigError(f"sweep.base = {quote(base)}: must be a table (a run config)")
     axes = _flatten_axes(raw.get("axes", {}))
     if not axes:
         raise ConfigError("sweep.axes: give at least one axis, e.g. \"mixture.lam\" = [4.0, 12.0]")
     for path, values in axes.items():
         parts = path.split(".")
         if len(parts) != 2 or parts[0] not in SCHEMA or parts[1] not in SCHEMA[parts[0]]:
-            raise ConfigError(f"sweep.axes.{path}: not a config key (section.key)")
+            raise ConfigError(f"sweep.axes.{_plain(path)}: not a config key (section.key)")
         if not isinstance(values, list) or not values:
-            raise ConfigError(f"sweep.axes.{path} = {values!r}: must be a non-empty list")
+            raise ConfigError(f"sweep.axes.{path} = {quote(values)}: must be a non-empty list")
+        kinds = sorted({_kind(v) for v in values})
+        if any(k not in ("boolean", "number", "string") for k in kinds):
+            raise ConfigError(f"sweep.axes.{path} = {quote(values)}: values must be numbers, "
+                              "strings or booleans")
+        if len(kinds) > 1:
+            raise ConfigError(f"sweep.axes.{path} = {quote(values)}: mixed types "
+                              f"({', '.join(kinds)}); give values of one type")
     if mode == "zip" and len({len(v) for v in axes.values()}) > 1:
         raise ConfigError("sweep.axes: with mode = 'zip' every axis needs the same length "
                           f"(got {', '.join(f'{k}: {len(v)}' for k, v in axes.items())})")
+    count = (len(next(iter(axes.values()))) if mode == "zip"
+             else math.prod(len(v) for v in axes.values()))
+    if count > MAX_CASES:
+        raise ConfigError(f"sweep.axes: {count} cases, more than the limit of {MAX_CASES}")
+    # path geometries: absolute, so that the spec means the same from any directory
+    if isinstance(base.get("silo"), dict) and "geometry" in base["silo"]:
+        base["silo"]["geometry"] = _absolute_geometry(base["silo"]["geometry"], base_dir)
+    if "silo.geometry" in axes:
+        axes["silo.geometry"] = [_absolute_geometry(v, base_dir) for v in axes["silo.geometry"]]
     spec = dict(mode=mode, vtk=vtk, base=base, axes=axes)
-    resolve(expand_cases(spec)[0][1])  # the base with the first values must be valid
+    _resolve_cases(spec, base_dir)
     return spec
+
+
+def _resolve_cases(spec, base_dir=None):
+    """Every case's resolved config; a ConfigError names the axis and value to blame."""
+    out = []
+    for values, raw in expand_cases(spec):
+        try:
+            out.append(resolve(raw, base_dir=base_dir))
+        except ConfigError as exc:
+            text = str(exc)
+            key = text.split(" ", 1)[0].split(":", 1)[0]
+            if key in values:
+                raise ConfigError(f"sweep.axes.{key} = {quote(values[key])}: {text}") from None
+            section, _, name = key.partition(".")
+            combined = key == "mixture.preset" and any(k.startswith("mixture.") for k in values)
+            if not combined and isinstance(spec["base"].get(section), dict) \
+                    and name in spec["base"][section]:
+                raise ConfigError(f"sweep.base: {text}") from None
+            # a check that several keys enter (a case inequality, the memory, the steps)
+            swept = ", ".join(f"{k} = {quote(v)}" for k, v in values.items())
+            raise ConfigError(f"sweep case ({swept}): {text}") from None
+    return out
 
 
 def expand_cases(spec):
@@ -135,7 +232,7 @@ def run_case(raw_cfg, directory):
         (out / "error.txt").unlink(missing_ok=True)
         return dict(status="done", metrics=metrics, error="")
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
-        message = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        message = _error_line(exc)
         try:
             out.mkdir(parents=True, exist_ok=True)
             (out / "error.txt").write_text(message + "\n")
@@ -229,11 +326,13 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
     progress : bool
         A progress bar (or log lines) over cases.
     """
-    spec = load_sweep(spec)
+    spec = load_sweep(spec)  # every case resolved: a bad one fails here, before any runs
     cases = expand_cases(spec)
     resolved = [_resolved_or_none(raw) for _, raw in cases]
     ids = [config_hash(cfg)[:12] if cfg is not None else f"invalid-{k:04d}"
            for k, cfg in enumerate(resolved)]
+    # the resolved configs run (path geometries absolute); an unresolvable one fails in run_case
+    cases = [(values, raw if cfg is None else cfg) for (values, raw), cfg in zip(cases, resolved)]
     out = Path(output)
     (out / "cases").mkdir(parents=True, exist_ok=True)
     from .io.vtk import atomic_write_text
@@ -262,8 +361,10 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
             try:
                 results[k] = fut.result()
             except Exception as exc:  # noqa: BLE001 - a lost worker, say
+                results[k] = dict(status="failed", metrics=None, error=_error_line(exc))
+            if not isinstance(results[k], dict) or "status" not in results[k]:
                 results[k] = dict(status="failed", metrics=None,
-                                  error=f"{type(exc).__name__}: {exc}".splitlines()[0])
+                                  error=f"case returned {quote(results[k])}")
             bar.update(results[k]["status"])
     except KeyboardInterrupt:
         for fut in futures:
@@ -286,7 +387,7 @@ def _resolved_or_none(raw):
     """The resolved config of a case, or None if it is invalid (the case will fail)."""
     try:
         return resolve(raw)
-    except ConfigError:
+    except Exception:  # noqa: BLE001 - any error: the case is recorded as failed
         return None
 
 

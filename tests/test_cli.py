@@ -133,8 +133,10 @@ def test_existing_output_is_never_overwritten(tmp_path, small_config):
     (out / "precious.txt").write_text("keep")
     assert main(["run", str(small_config), "--output", str(out), "--quiet"]) == 2
     assert (out / "precious.txt").read_text() == "keep"
-    assert main(["run", str(small_config), "--output", str(out), "--quiet", "--overwrite"]) == 0
-    assert not (out / "precious.txt").exists()
+    # --overwrite replaces only what the package wrote: never a directory it did not make
+    assert main(["run", str(small_config), "--output", str(out), "--quiet", "--overwrite"]) == 2
+    assert (out / "precious.txt").read_text() == "keep"
+    assert sorted(p.name for p in out.iterdir()) == ["precious.txt"]
 
 
 def test_checkpoint_of_another_config_or_version_is_refused(tmp_path, small_config):

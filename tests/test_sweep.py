@@ -48,13 +48,11 @@ def test_sweep_on_a_local_cluster_equals_cases_run_one_by_one(tmp_path):
                 assert got == want, col
 
 
-def test_failing_case_is_recorded_and_others_run(tmp_path):
+def test_a_bad_axis_value_fails_before_any_case_runs(tmp_path):
     spec = dict(SMALL, axes={"mixture.theta11": [32.0, 95.0]})
-    ds = sweep(spec, output=tmp_path / "sw", workers=1, progress=False)
-    status = list(ds["status"].values)
-    assert status.count("done") == 1 and status.count("failed") == 1
-    err = str(ds["error"].values[status.index("failed")])
-    assert "theta11 = 95.0" in err
+    with pytest.raises(ConfigError, match=r"sweep\.axes\.mixture\.theta11 = 95\.0"):
+        sweep(spec, output=tmp_path / "sw", workers=1, progress=False)
+    assert not (tmp_path / "sw").exists()
 
 
 @pytest.mark.parametrize("text,key", [

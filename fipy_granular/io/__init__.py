@@ -1,6 +1,17 @@
-"""Writers called by the loop: ParaView series and checkpoints."""
+"""Writers called by the loop: ParaView series, checkpoints, output directories.
 
-from .checkpoint import load_checkpoint, save_checkpoint
-from .vtk import VTKSeries, read_pvd
+Every write is atomic and verified (:mod:`.atomic`): a failure raises
+:class:`~fipy_granular.errors.WriteError` and keeps the earlier files.
+Checkpoints and series files are untrusted input when read back
+(:func:`load_checkpoint` with a spec, :func:`read_pvd`), and output
+directories are the package's own only (:class:`OutputDirectory`).
+"""
 
-__all__ = ["VTKSeries", "read_pvd", "save_checkpoint", "load_checkpoint"]
+from .atomic import atomic_write_bytes, atomic_write_text
+from .checkpoint import load_checkpoint, save_checkpoint, silo_checkpoint_spec, state_spec
+from .outdir import LOCK_NAME, MARKER, OutputDirectory, read_marker
+from .vtk import VTKSeries, read_pvd, silo_datasets
+
+__all__ = ["VTKSeries", "read_pvd", "silo_datasets", "save_checkpoint", "load_checkpoint",
+           "silo_checkpoint_spec", "state_spec", "atomic_write_text", "atomic_write_bytes",
+           "OutputDirectory", "MARKER", "LOCK_NAME", "read_marker"]

@@ -1,36 +1,312 @@
-"""Checkpoints: the whole state of a run in one ``.npz``, written atomically."""
+"""Checkpoints: the whole state of a run in one ``.npz``, written atomically.
 
+:func:`save_checkpoint` writes through :func:`~fipy_granular.io.atomic.atomic_write_bytes`
+and re-opens the temporary file (its member list) before the rename.
+
+A checkpoint read on resume is untrusted input: compiled kernels index
+arrays with its ``top`` column, so a crafted file could make them write
+outside their arrays.  :func:`load_checkpoint` with a ``spec``
+(``{name: (shape, kind, lo, hi)}``, see :func:`silo_checkpoint_spec`) checks
+the file size, the zip members, each ``.npy`` header (shape and dtype, read
+before any array data), then finiteness and bounds; every failure is a
+:class:`CheckpointError` with one line.
+"""
+
+import io
 import json
+import math
 import os
+import stat
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
+from numpy.lib import format as npy_format
 
-__all__ = ["save_checkpoint", "load_checkpoint", "CheckpointError"]
+from ..errors import CheckpointError, quote
+from .atomic import atomic_write_bytes, describe_oserror
 
+__all__ = ["save_checkpoint", "load_checkpoint", "CheckpointError", "silo_checkpoint_spec",
+           "state_spec", "CHECKPOINT_MAX_BYTES", "META_MAX_CHARS"]
 
-from ..errors import CheckpointError  # noqa: E402 (re-exported)
+#: the largest checkpoint :func:`load_checkpoint` opens unless told otherwise
+CHECKPOINT_MAX_BYTES = 2 * 2**30
+
+#: the longest ``_meta`` JSON text, in characters (numpy stores 4 bytes per character)
+META_MAX_CHARS = 2**20
+
+_HEADER_MAX = 10000
+_KINDS = {"f": np.dtype(np.float64), "i": np.dtype(np.int64)}
+_KEEP = "the last good checkpoint is kept"
 
 
 def save_checkpoint(path, state, meta):
-    """Write ``state`` (arrays and numbers) and ``meta`` (JSON-able) to ``path``."""
+    """Write ``state`` (arrays and numbers) and ``meta`` (JSON-able) to ``path``.
+
+    Raises
+    ------
+    WriteError
+        The write failed (disk full, read-only...); the previous checkpoint is kept.
+    """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.npz")
-    with open(tmp, "wb") as fh:
-        np.savez(fh, _meta=np.array(json.dumps(meta)), **state)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    names = {"_meta", *state}
+    buf = io.BytesIO()
+    np.savez(buf, allow_pickle=False, _meta=np.array(json.dumps(meta)), **state)
+
+    def verify(tmp):
+        try:
+            with np.load(tmp, allow_pickle=False) as data:
+                files = set(data.files)
+            with zipfile.ZipFile(tmp) as zf:
+                bad = zf.testzip()
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            return f"re-reading it failed ({' '.join(str(exc).split())})"
+        if files != names:
+            return f"it holds {sorted(files)}, not {sorted(names)}"
+        if bad is not None:
+            return f"member {bad!r} fails its CRC"
+        return None
+
+    atomic_write_bytes(path, buf.getbuffer(), verify=verify, keep=_KEEP)
 
 
-def load_checkpoint(path):
-    """Return ``(state, meta)`` from a checkpoint written by :func:`save_checkpoint`."""
+def state_spec(state, bounds=None):
+    """A spec for :func:`load_checkpoint` with the shapes and kinds of ``state``.
+
+    ``bounds`` maps names to ``(lo, hi)`` (inclusive, ``None`` for open);
+    floats are kind ``'f'`` (float64), integers ``'i'`` (int64).
+    """
+    bounds = bounds or {}
+    spec = {}
+    for name, value in state.items():
+        arr = np.asarray(value)
+        kind = "i" if arr.dtype.kind in "iub" else "f"
+        lo, hi = bounds.get(name, (None, None))
+        spec[name] = (tuple(arr.shape), kind, lo, hi)
+    return spec
+
+
+def silo_checkpoint_spec(silo):
+    """The spec of a checkpoint of ``silo`` (a :class:`~fipy_granular.silo.Silo`).
+
+    Shapes and kinds are those of ``silo.state()``; volumes, rolling
+    densities, times and step counts must be >= 0 and ``top`` (the row index
+    of each column's stack, used by compiled code) lies in ``[0, ny]``.
+    """
+    state = silo.state()
+    ny = int(silo.deposit.ny)
+    bounds = {k: (0.0, None) for k in ("h", "R1", "R2", "t", "vol1", "vol2", "tsum", "colvol",
+                                       "layer1", "layer2", "layert")}
+    bounds["steps"] = (0, None)
+    bounds["top"] = (0, ny)
+    return state_spec(state, bounds)
+
+
+def _fail(path, reason):
+    raise CheckpointError(f"{path.name}: {reason}")
+
+
+def _read_header(zf, info, path, key):
+    """``(shape, fortran_order, dtype, data offset)`` of a member, from its header only."""
+    with zf.open(info) as fh:
+        try:
+            version = npy_format.read_magic(fh)
+        except ValueError:
+            _fail(path, f"member {key + '.npy'!r} is not a .npy array")
+        readers = {(1, 0): npy_format.read_array_header_1_0,
+                   (2, 0): npy_format.read_array_header_2_0}
+        if version not in readers:
+            _fail(path, f"array {key!r} has .npy format version {version}, expected 1.0 or 2.0")
+        try:
+            shape, fortran, dtype = readers[version](fh, max_header_size=_HEADER_MAX)
+        except (ValueError, TypeError, SyntaxError) as exc:
+            _fail(path, f"array {key!r} has an invalid .npy header "
+                        f"({' '.join(str(exc).split())[:60]})")
+        offset = fh.tell()
+    if not isinstance(dtype, np.dtype):
+        _fail(path, f"array {key!r} has no valid dtype")
+    return tuple(shape), fortran, dtype, offset
+
+
+def _read_member(zf, info, path, key, expect_shape=None, expect_dtype=None, max_data=None):
+    """The array of one member, its header checked before its data is read."""
+    shape, _fortran, dtype, offset = _read_header(zf, info, path, key)
+    if dtype.hasobject:
+        _fail(path, f"array {key!r} has object dtype {quote(str(dtype))}; refused")
+    if dtype.names is not None or dtype.subdtype is not None:
+        _fail(path, f"array {key!r} has structured dtype {quote(str(dtype))}; refused")
+    if expect_dtype is not None:
+        if dtype.kind != expect_dtype.kind or dtype.itemsize != expect_dtype.itemsize:
+            _fail(path, f"array {key!r} has dtype {dtype.str!r}, expected {expect_dtype.name}")
+    if expect_shape is not None:
+        if len(shape) != len(expect_shape) or any(
+                e is not None and s != e for s, e in zip(shape, expect_shape)):
+            _fail(path, f"array {key!r} has shape {shape}, expected {tuple(expect_shape)}")
+    nbytes = math.prod(shape) * dtype.itemsize
+    if max_data is not None and nbytes > max_data:
+        _fail(path, f"array {key!r} would be {nbytes} bytes, more than {max_data}")
+    if info.file_size != offset + nbytes:
+        _fail(path, f"array {key!r} holds {info.file_size - offset} bytes of data, its header "
+                    f"says {nbytes}")
+    with zf.open(info) as fh:
+        arr = npy_format.read_array(fh, allow_pickle=False, max_header_size=_HEADER_MAX)
+    if arr.shape != shape:
+        _fail(path, f"array {key!r} is truncated")
+    return arr
+
+
+def _check_values(path, key, arr, lo, hi):
+    if arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)].flat[0].item()
+        _fail(path, f"array {key!r} holds a non-finite value ({bad!r})")
+    if lo is not None and arr.size and arr.min() < lo:
+        _fail(path, f"array {key!r} holds {arr.min().item()!r}, below its lower bound {lo!r}")
+    if hi is not None and arr.size and arr.max() > hi:
+        _fail(path, f"array {key!r} holds {arr.max().item()!r}, above its upper bound {hi!r}")
+
+
+def _decode_meta(path, arr):
+    if arr.shape != () or arr.dtype.kind != "U":
+        _fail(path, f"_meta is a {arr.dtype.str!r} array of shape {arr.shape}, expected a "
+                    "0-d unicode string")
     try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["_meta"]))
-            state = {k: data[k] for k in data.files if k != "_meta"}
-    except (OSError, ValueError, KeyError) as exc:
-        raise CheckpointError(f"checkpoint {path}: unreadable ({exc})") from None
-    for k in ("t", "steps"):
+        meta = json.loads(str(arr))
+    except (ValueError, RecursionError) as exc:
+        _fail(path, f"_meta is not JSON ({' '.join(str(exc).split())[:80]})")
+    if not isinstance(meta, dict):
+        _fail(path, f"_meta is JSON {type(meta).__name__}, expected an object")
+    return meta
+
+
+def load_checkpoint(path, spec=None, max_bytes=None):
+    """Return ``(state, meta)`` from a checkpoint written by :func:`save_checkpoint`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npz`` (untrusted).
+    spec : dict, optional
+        ``{name: (shape, kind, lo, hi)}``: ``shape`` a tuple (``()`` for a
+        scalar; ``None`` entries match any length), ``kind`` ``'f'``
+        (float64) or ``'i'`` (int64), ``lo``/``hi`` inclusive bounds or
+        ``None``.  The checkpoint must hold exactly these arrays and
+        ``_meta``; headers are checked before data is read, then values
+        (finite, within bounds).  Without it any non-object arrays are read,
+        and ``t`` and ``steps`` must be there.
+    max_bytes : int, optional
+        Larger files are refused (default :data:`CHECKPOINT_MAX_BYTES`).
+
+    Returns
+    -------
+    state : dict
+        Arrays by name; ``t`` and ``steps`` as Python scalars.
+    meta : dict
+        The decoded ``_meta`` JSON object.
+
+    Raises
+    ------
+    CheckpointError
+        One line naming the file and the reason.
+    """
+    path = Path(path)
+    max_bytes = CHECKPOINT_MAX_BYTES if max_bytes is None else int(max_bytes)
+    if spec is not None:
+        _check_spec(spec)
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        _fail(path, f"cannot be read: {describe_oserror(exc)}")
+    if not stat.S_ISREG(st.st_mode):
+        _fail(path, "not a regular file")
+    if st.st_size > max_bytes:
+        _fail(path, f"{st.st_size} bytes, larger than the limit of {max_bytes}; refused")
+    try:
+        with open(path, "rb") as fh, zipfile.ZipFile(fh) as zf:
+            return _load(path, zf, spec, max_bytes)
+    except CheckpointError:
+        raise
+    except zipfile.BadZipFile as exc:
+        _fail(path, f"not a valid zip/npz file ({' '.join(str(exc).split())[:80]})")
+    except (OSError, EOFError) as exc:
+        _fail(path, f"unreadable ({describe_oserror(exc) if isinstance(exc, OSError) else exc})")
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError, MemoryError,
+            NotImplementedError, RuntimeError, UnicodeError, SyntaxError, zlib.error) as exc:
+        _fail(path, f"unreadable ({type(exc).__name__}: {' '.join(str(exc).split())[:80]})")
+
+
+def _check_spec(spec):
+    for key, entry in spec.items():
+        try:
+            shape, kind, _lo, _hi = entry
+            ok = kind in _KINDS and all(e is None or int(e) >= 0 for e in shape)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok or key == "_meta" or not isinstance(key, str):
+            raise ValueError(f"spec[{key!r}] = {entry!r}: expected (shape, 'f' or 'i', lo, hi)")
+
+
+def _load(path, zf, spec, max_bytes):
+    infos = zf.infolist()
+    names = [i.filename for i in infos]
+    if len(set(names)) != len(names):
+        _fail(path, "the zip has duplicate members")
+    for info in infos:
+        if not info.filename.endswith(".npy") or "/" in info.filename or "\\" in info.filename:
+            _fail(path, f"unexpected member {quote(info.filename)}")
+    total = sum(i.file_size for i in infos)
+    if total > max_bytes:
+        _fail(path, f"its members unpack to {total} bytes, more than the limit of {max_bytes}")
+    by_key = {i.filename[:-4]: i for i in infos}
+    if "_meta" not in by_key:
+        _fail(path, "no _meta member")
+    if spec is not None:
+        expected = set(spec) | {"_meta"}
+        missing = sorted(expected - set(by_key))
+        extra = sorted(set(by_key) - expected)
+        if missing:
+            _fail(path, f"missing array {missing[0]!r}" + (f" (and {len(missing) - 1} more)"
+                                                           if len(missing) > 1 else ""))
+        if extra:
+            _fail(path, f"unexpected array {quote(extra[0])}" + (f" (and {len(extra) - 1} more)"
+                                                                 if len(extra) > 1 else ""))
+        # every header first, before any array data is read
+        for key, info in by_key.items():
+            if key == "_meta":
+                continue
+            shape, kind = spec[key][0], spec[key][1]
+            h_shape, _, dtype, _ = _read_header(zf, info, path, key)
+            if dtype.hasobject:
+                _fail(path, f"array {key!r} has object dtype; refused")
+            want = _KINDS[kind]
+            if dtype.kind != want.kind or dtype.itemsize != want.itemsize:
+                _fail(path, f"array {key!r} has dtype {dtype.str!r}, expected {want.name}")
+            if len(h_shape) != len(shape) or any(e is not None and s != e
+                                                 for s, e in zip(h_shape, shape)):
+                _fail(path, f"array {key!r} has shape {h_shape}, expected {tuple(shape)}")
+    meta_arr = _read_member(zf, by_key["_meta"], path, "_meta", expect_shape=(),
+                            max_data=4 * META_MAX_CHARS)
+    if meta_arr.dtype.kind != "U":
+        _fail(path, f"_meta has dtype {meta_arr.dtype.str!r}, expected a unicode string")
+    meta = _decode_meta(path, meta_arr)
+    state = {}
+    for key, info in by_key.items():
+        if key == "_meta":
+            continue
+        if spec is None:
+            arr = _read_member(zf, info, path, key)
+        else:
+            shape, kind, lo, hi = spec[key]
+            arr = _read_member(zf, info, path, key, expect_shape=shape,
+                               expect_dtype=_KINDS[kind])
+            _check_values(path, key, arr, lo, hi)
+            arr = arr.astype(_KINDS[kind], copy=False)  # native byte order
+        state[key] = arr
+    required = ("t", "steps") if spec is None else tuple(k for k in ("t", "steps") if k in spec)
+    for k in required:
+        if k not in state:
+            _fail(path, f"missing array {k!r}")
+        if state[k].shape != ():
+            _fail(path, f"array {k!r} has shape {state[k].shape}, expected ()")
         state[k] = state[k].item()
     return state, meta

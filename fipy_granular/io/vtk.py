@@ -5,28 +5,43 @@ Each frame writes ``deposit_NNNNN.vti`` (the cross-section: cell arrays
 fraction of a cell below the silo floor, and ``fill`` is NaN inside it)
 and ``surface_NNNNN.vtp`` (a line along the static surface with point arrays
 ``h, R1, R2, theta, phi1``), then rewrites ``deposit.pvd`` and
-``surface.pvd``.  Every file is written under a temporary name and renamed,
-so a run that dies leaves a series ParaView opens.
+``surface.pvd`` from the frame times held in memory.
+
+Every file is serialised in memory, written to a unique temporary file,
+flushed, ``fsync``-ed, verified (it ends with ``</VTKFile>``) and renamed
+(:mod:`fipy_granular.io.atomic`): a full disk or a read-only directory raises
+:class:`~fipy_granular.errors.WriteError` and leaves the last good frame and
+``.pvd`` files as they were, so ParaView still opens the series.
+
+A resumed run passes the frame times it kept in its checkpoint
+(``VTKSeries(directory, frames=...)``); the ``.pvd`` on disk is never parsed
+on resume.  :func:`read_pvd` reads a collection for users and tests, and
+refuses hostile files (:class:`~fipy_granular.errors.CheckpointError`).
 """
 
-import os
-import xml.etree.ElementTree as ET
+import math
+import re
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["VTKSeries", "read_pvd", "atomic_write_text"]
+from ..errors import CheckpointError, WriteError, quote
+from .atomic import atomic_write_bytes, atomic_write_text, describe_oserror
 
+__all__ = ["VTKSeries", "read_pvd", "atomic_write_text", "atomic_write_bytes", "silo_datasets",
+           "serialize_dataset", "PVD_MAX_BYTES"]
 
-def atomic_write_text(path, text):
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+#: the largest ``.pvd`` that :func:`read_pvd` reads
+PVD_MAX_BYTES = 16 * 2**20
+
+#: the most frames a series holds (a bound on an untrusted frame list)
+MAX_FRAMES = 10**6
+
+_KEEP = "the last good frame, checkpoint and .pvd are kept"
+_STEM = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,63}$")
+_WRITERS = {"vti": "vtkXMLImageDataWriter", "vtp": "vtkXMLPolyDataWriter",
+            "vtu": "vtkXMLUnstructuredGridWriter", "vts": "vtkXMLStructuredGridWriter",
+            "vtr": "vtkXMLRectilinearGridWriter"}
 
 
 def _pvd_text(frames):
@@ -39,54 +54,209 @@ def _pvd_text(frames):
     return "\n".join(lines)
 
 
-def read_pvd(path):
-    """The ``(time, file name)`` pairs of a ``.pvd`` collection."""
-    root = ET.parse(path).getroot()
-    return [(float(ds.get("timestep")), ds.get("file")) for ds in root.iter("DataSet")]
+def _plain_name(name):
+    return (isinstance(name, str) and name not in ("", ".", "..") and ".." not in name
+            and "/" not in name and "\\" not in name and "\x00" not in name
+            and not name.startswith("~") and len(name) <= 255)
+
+
+def read_pvd(path, max_bytes=PVD_MAX_BYTES):
+    """The ``(time, file name)`` pairs of a ``.pvd`` collection.
+
+    The file is untrusted: at most ``max_bytes``, no DOCTYPE or ENTITY
+    declarations (XML bombs, external entities), a ``VTKFile`` root whose
+    ``DataSet`` elements each carry a finite ``timestep`` and a plain
+    ``file`` name (no directory, no ``..``).  Anything else raises
+    :class:`CheckpointError` with one line.
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(max_bytes + 1)
+    except OSError as exc:
+        raise CheckpointError(f"{path}: cannot be read: {describe_oserror(exc)}") from None
+    if len(data) > max_bytes:
+        raise CheckpointError(f"{path}: larger than {max_bytes} bytes; not a series written "
+                              "by fipy_granular")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise CheckpointError(f"{path}: not UTF-8 text; not a series written by fipy_granular") \
+            from None
+    if "\x00" in text:
+        raise CheckpointError(f"{path}: holds NUL characters; not a series written by "
+                              "fipy_granular")
+    upper = text.upper()
+    if "<!DOCTYPE" in upper or "<!ENTITY" in upper:
+        raise CheckpointError(f"{path}: has a DOCTYPE or ENTITY declaration; refused")
+
+    from xml.parsers import expat
+
+    def refuse(*_args):
+        raise ValueError("a DOCTYPE or ENTITY declaration")
+
+    elements = []
+    parser = expat.ParserCreate()
+    parser.StartDoctypeDeclHandler = refuse  # a second line of defence
+    parser.EntityDeclHandler = refuse
+    parser.ExternalEntityRefHandler = refuse
+    parser.StartElementHandler = lambda tag, attrs: elements.append((tag, attrs))
+    try:
+        parser.Parse(data, True)
+    except (expat.ExpatError, ValueError) as exc:
+        raise CheckpointError(f"{path}: not well-formed XML ({' '.join(str(exc).split())})") \
+            from None
+    if not elements or elements[0][0] != "VTKFile":
+        tag = elements[0][0] if elements else None
+        raise CheckpointError(f"{path}: the root element is {quote(tag)}, not 'VTKFile'")
+    frames = []
+    for tag, attrs in elements[1:]:
+        if tag == "Collection":
+            continue
+        if tag != "DataSet":
+            raise CheckpointError(f"{path}: unexpected element {quote(tag)}; only DataSet "
+                                  "elements are read")
+        text, name = attrs.get("timestep"), attrs.get("file")
+        try:
+            t = float(text)
+        except (TypeError, ValueError):
+            raise CheckpointError(f"{path}: DataSet timestep = {quote(text)}: not a number") \
+                from None
+        if not math.isfinite(t):
+            raise CheckpointError(f"{path}: DataSet timestep = {quote(text)}: not finite")
+        if not _plain_name(name):
+            raise CheckpointError(f"{path}: DataSet file = {quote(name)}: not a plain file name "
+                                  "in the series directory")
+        frames.append((t, name))
+    return frames
+
+
+def _check_frames(frames):
+    """The frame times of a checkpoint (untrusted) as a list of floats, or CheckpointError."""
+    if frames is None:
+        return []
+    if isinstance(frames, (str, bytes, dict)) or not hasattr(frames, "__iter__"):
+        raise CheckpointError(f"frames = {quote(frames)}: not a list of frame times")
+    out = []
+    for t in frames:
+        if len(out) >= MAX_FRAMES:
+            raise CheckpointError(f"frames: more than {MAX_FRAMES} frame times")
+        if isinstance(t, bool) or not isinstance(t, (int, float, np.integer, np.floating)):
+            raise CheckpointError(f"frames: frame time {quote(t)} is not a number")
+        t = float(t)
+        if not math.isfinite(t):
+            raise CheckpointError(f"frames: frame time {quote(t)} is not finite")
+        if out and t < out[-1]:
+            raise CheckpointError(f"frames: frame times are not increasing ({out[-1]!r} then "
+                                  f"{t!r})")
+        out.append(t)
+    return out
+
+
+def serialize_dataset(dataset, ext):
+    """A VTK dataset as the bytes of a binary, zlib-compressed XML file of kind ``ext``."""
+    import vtkmodules.vtkIOXML as xml
+    try:
+        writer = getattr(xml, _WRITERS[ext])()
+    except KeyError:
+        raise ValueError(f"ext = {ext!r}: one of {sorted(_WRITERS)}") from None
+    writer.SetInputData(dataset)
+    writer.SetDataModeToBinary()
+    writer.SetCompressorTypeToZLib()
+    writer.WriteToOutputStringOn()
+    ok = writer.Write()
+    text = writer.GetOutputString()
+    if not ok or not text:
+        raise RuntimeError(f"the VTK writer failed (error code {writer.GetErrorCode()})")
+    return text.encode("utf-8", "surrogateescape") if isinstance(text, str) else bytes(text)
+
+
+def silo_datasets(silo):
+    """The frame of a silo: ``{"deposit": (ImageData, "vti"), "surface": (PolyData, "vtp")}``."""
+    import pyvista as pv
+    dep = silo.deposit
+    grid = pv.ImageData(dimensions=(dep.nx + 1, dep.ny + 1, 1), spacing=(dep.dx, dep.dy, 1.0),
+                        origin=(0.0, 0.0, 0.0))
+    for name, arr in dep.fields().items():
+        grid.cell_data[name] = np.ascontiguousarray(arr).ravel()  # x fastest, row 0 = floor
+    grid.field_data["time"] = np.array([silo.t])
+    pts = np.column_stack([silo.x, silo.h, np.zeros(silo.nx)])
+    line = pv.lines_from_points(pts)
+    for name in ("h", "R1", "R2", "theta", "phi1"):
+        line.point_data[name] = np.asarray(getattr(silo, name), dtype=float)
+    line.field_data["time"] = np.array([silo.t])
+    return {"deposit": (grid, "vti"), "surface": (line, "vtp")}
 
 
 class VTKSeries:
-    """Frames of a silo run in ``directory`` (created if needed).
+    """Frames of a run in ``directory`` (created if needed).
 
-    Opening a directory that already holds a series continues it; frames
-    later than the silo's time are dropped at the next write (a run resumed
-    from an earlier checkpoint).
+    Parameters
+    ----------
+    directory : str or Path
+        Where the frames and ``<stem>.pvd`` collections go.
+    frames : list of float, optional
+        The times of the frames already written (a resumed run keeps them in
+        its checkpoint).  Frames at or after the time of the next write are
+        dropped then, and re-written (a run resumed from an earlier
+        checkpoint).  The ``.pvd`` on disk is never read.
+
+    Attributes
+    ----------
+    frames : list of float
+        The frame times of the series, in order.
     """
 
-    def __init__(self, directory):
+    def __init__(self, directory, frames=None):
         self.directory = Path(directory)
-        self.directory.mkdir(parents=True, exist_ok=True)
-        self.frames = []
-        pvd = self.directory / "deposit.pvd"
-        if pvd.exists():
-            self.frames = [t for t, _ in read_pvd(pvd)]
+        self.frames = _check_frames(frames)
+        self._kinds = {}
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise WriteError(f"create {self.directory}: {describe_oserror(exc)}") from None
 
     def write(self, silo):
-        """Write the current state of ``silo`` as the next frame."""
-        import pyvista as pv
-        self.frames = [t for t in self.frames if t < silo.t]
-        k = len(self.frames)
-        dep = silo.deposit
-        grid = pv.ImageData(dimensions=(dep.nx + 1, dep.ny + 1, 1), spacing=(dep.dx, dep.dy, 1.0),
-                            origin=(0.0, 0.0, 0.0))
-        for name, arr in dep.fields().items():
-            grid.cell_data[name] = np.ascontiguousarray(arr).ravel()  # x fastest, row 0 = floor
-        grid.field_data["time"] = np.array([silo.t])
-        pts = np.column_stack([silo.x, silo.h, np.zeros(silo.nx)])
-        line = pv.lines_from_points(pts)
-        for name in ("h", "R1", "R2", "theta", "phi1"):
-            line.point_data[name] = np.asarray(getattr(silo, name), dtype=float)
-        line.field_data["time"] = np.array([silo.t])
+        """Write the current state of ``silo`` as the next frame; returns ``{stem: file name}``."""
+        return self.write_datasets(silo.t, silo_datasets(silo))
+
+    def write_datasets(self, t, datasets):
+        """Write ``datasets`` (``{stem: (dataset, ext)}``) as the frame at time ``t``.
+
+        Each dataset goes to ``<stem>_NNNNN.<ext>``; then every ``<stem>.pvd``
+        is rewritten.  Returns ``{stem: file name}``.
+
+        Raises
+        ------
+        WriteError
+            A file could not be written; the ``.pvd`` files and earlier
+            frames are as before (a new frame file may be left, unlisted).
+        """
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f"t = {t!r}: a frame time must be finite")
+        for stem, (_, ext) in datasets.items():
+            if not _STEM.match(str(stem)) or ext not in _WRITERS:
+                raise ValueError(f"dataset {stem!r} ({ext!r}): stems are plain names and the "
+                                 f"kinds one of {sorted(_WRITERS)}")
+        kept = [f for f in self.frames if f < t]
+        k = len(kept)
         names = {}
-        for stem, data, ext in (("deposit", grid, "vti"), ("surface", line, "vtp")):
+        for stem, (data, ext) in datasets.items():
             name = f"{stem}_{k:05d}.{ext}"
-            tmp = self.directory / f".tmp_{name}"
-            data.save(tmp)
-            os.replace(tmp, self.directory / name)
+            try:
+                blob = serialize_dataset(data, ext)
+            except (RuntimeError, MemoryError) as exc:
+                raise WriteError(f"write {self.directory / name}: {exc}; {_KEEP}") from None
+            atomic_write_bytes(self.directory / name, blob, keep=_KEEP)
             names[stem] = name
-        self.frames.append(silo.t)
-        for stem, ext in (("deposit", "vti"), ("surface", "vtp")):
+        frames = kept + [t]
+        kinds = dict(self._kinds)
+        kinds.update({stem: ext for stem, (_, ext) in datasets.items()})
+        for stem, ext in kinds.items():
             atomic_write_text(self.directory / f"{stem}.pvd",
-                              _pvd_text([(t, f"{stem}_{i:05d}.{ext}")
-                                         for i, t in enumerate(self.frames)]))
+                              _pvd_text([(f, f"{stem}_{i:05d}.{ext}")
+                                         for i, f in enumerate(frames)]), keep=_KEEP)
+        self.frames = frames
+        self._kinds = kinds
         return names

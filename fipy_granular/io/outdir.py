@@ -1,0 +1,322 @@
+"""Output directories the package owns: a marker, a lock, and careful overwrites.
+
+Every output directory the package creates gets :data:`MARKER`
+(``.fipy-granular``, a small JSON file) first.  A directory is used only if
+it does not exist, is empty, or carries the marker:
+
+``mode="new"``
+    the directory must not exist or be empty (a directory of the package's
+    own with files in it needs ``overwrite`` or ``resume``);
+``mode="overwrite"``
+    it must not exist, be empty, or carry the marker; only the files the
+    package writes (:data:`RUN_PATTERNS`, and for sweeps
+    :data:`SWEEP_PATTERNS` and the marked ``cases/*`` directories) are
+    removed, anything else is left in place;
+``mode="resume"``
+    it must exist and carry the marker.
+
+:class:`OutputDirectory` also holds a :mod:`filelock` lock
+(:data:`LOCK_NAME`) from ``__enter__`` to ``__exit__``, taken before
+anything is removed or written: a second run in the same directory, an
+overwrite or a resume of a live run is refused.  Every refusal is an
+:class:`~fipy_granular.errors.OutputError` with one line, raised before
+anything is written; a failing filesystem gives a
+:class:`~fipy_granular.errors.WriteError`.
+"""
+
+import fnmatch
+import json
+import os
+import stat
+from pathlib import Path
+
+from ..errors import OutputError, WriteError, quote
+from .atomic import atomic_write_text, describe_oserror
+
+__all__ = ["MARKER", "LOCK_NAME", "RUN_PATTERNS", "SWEEP_PATTERNS", "OutputDirectory",
+           "read_marker", "directory_state"]
+
+#: the file that marks a directory as the package's own
+MARKER = ".fipy-granular"
+
+#: the lock file of a directory in use (never removed by an overwrite)
+LOCK_NAME = ".fipy-granular.lock"
+
+#: the files of a run directory that an overwrite removes (``fnmatch`` patterns, top level only)
+RUN_PATTERNS = ("config.toml", "checkpoint.npz", "metrics.json", "error.txt", "*.png", "*.gif",
+                "deposit*.vti", "deposit*.vtp", "deposit*.vtu", "deposit*.vts", "deposit*.pvd",
+                "surface*.vtp", "surface*.pvd",
+                ".*.tmp", ".*.tmp.npz", ".tmp_deposit*", ".tmp_surface*")
+
+#: the files of a sweep directory that an overwrite removes, besides its marked ``cases/*``
+SWEEP_PATTERNS = ("summary.csv", "summary.nc", "sweep.json", "*.png", "*.gif", ".*.tmp")
+
+_KINDS = ("run", "sweep")
+_MODES = ("new", "overwrite", "resume")
+_MARKER_MAX = 4096
+_FOREIGN = "not a fipy-granular output directory; --overwrite cannot help, choose another --output"
+
+
+def read_marker(directory):
+    """The marker of ``directory`` as a dict, or ``None`` if it has no valid one."""
+    path = Path(directory) / MARKER
+    try:
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > _MARKER_MAX:
+            return None
+        with open(path, "rb") as fh:
+            data = json.loads(fh.read(_MARKER_MAX + 1).decode("utf-8"))
+    except (OSError, ValueError, UnicodeError, RecursionError):
+        return None
+    if not isinstance(data, dict) or data.get("written_by") != "fipy_granular":
+        return None
+    return data
+
+
+def directory_state(path):
+    """``"missing"``, ``"file"``, ``"empty"``, ``"own"`` or ``"foreign"`` (reads only).
+
+    A directory holding nothing but the lock file (and the marker) is empty.
+    """
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        if os.path.lexists(path):
+            return "file"  # a dangling symbolic link
+        return "missing"
+    except NotADirectoryError:
+        return "file"
+    if not stat.S_ISDIR(st.st_mode):
+        return "file"
+    entries = set(os.listdir(path)) - {LOCK_NAME}
+    if not entries or entries == {MARKER} and read_marker(path) is not None:
+        return "empty"
+    return "own" if read_marker(path) is not None else "foreign"
+
+
+def _version():
+    try:
+        from .. import __version__
+        return __version__
+    except ImportError:  # pragma: no cover
+        return "unknown"
+
+
+class OutputDirectory:
+    """An output directory of the package, checked, locked and prepared (a context manager).
+
+    Parameters
+    ----------
+    path : str or Path
+        The directory.
+    mode : {"new", "overwrite", "resume"}
+        See the module docstring.
+    kind : {"run", "sweep"}
+        What the directory holds (written to the marker; decides what an
+        overwrite removes).
+    wait : float or None
+        Seconds to wait for the lock of a directory in use (0: refuse at
+        once; ``None``: wait as long as it takes).
+
+    Attributes
+    ----------
+    path : Path
+    removed : list of Path
+        What an overwrite removed.
+
+    ``__enter__`` checks the directory (refusing with :class:`OutputError`
+    before writing anything), creates it if needed, takes the lock, checks
+    again under the lock, removes the package's files (``overwrite``) and
+    writes the marker; ``__exit__`` releases the lock.
+    """
+
+    def __init__(self, path, mode, kind="run", wait=0.0):
+        if mode not in _MODES:
+            raise ValueError(f"mode = {mode!r}: one of {_MODES}")
+        if kind not in _KINDS:
+            raise ValueError(f"kind = {kind!r}: one of {_KINDS}")
+        if wait is not None and not wait >= 0:
+            raise ValueError(f"wait = {wait!r}: seconds >= 0 or None")
+        self.path = Path(path)
+        self.mode = mode
+        self.kind = kind
+        self.wait = wait
+        self.removed = []
+        self._lock = None
+
+    # ------------------------------------------------------------- checks
+    def _label(self):
+        return f"output {quote(str(self.path))}"
+
+    def check(self):
+        """Refuse (:class:`OutputError`) a directory this mode may not use; writes nothing."""
+        state = directory_state(self.path)
+        label = self._label()
+        if state == "file":
+            raise OutputError(f"{label}: is a file, not a directory; choose another --output")
+        if state == "foreign":
+            raise OutputError(f"{label}: {_FOREIGN}")
+        if self.mode == "resume":
+            if state == "missing":
+                raise OutputError(f"{label}: does not exist; nothing to resume")
+            if read_marker(self.path) is None:
+                raise OutputError(f"{label}: {_FOREIGN}")
+        if state in ("own", "empty") and read_marker(self.path) is not None:
+            found = read_marker(self.path).get("kind", "run")
+            if found != self.kind and state == "own":
+                raise OutputError(f"{label}: holds a fipy-granular {quote(found)}, not a "
+                                  f"{self.kind}; choose another --output")
+        if self.mode == "new" and state == "own":
+            self._refuse_if_in_use()  # "in use" says more than "give --overwrite"
+            raise OutputError(f"{label}: holds an earlier fipy-granular {self.kind}; give "
+                              "--overwrite to replace it or --resume to continue it")
+        return state
+
+    def _refuse_if_in_use(self):
+        """OutputError if another process holds this (own) directory's lock; writes nothing new."""
+        from filelock import FileLock, Timeout
+        lock_path = self.path / LOCK_NAME
+        if not lock_path.is_file():
+            return
+        probe = FileLock(str(lock_path), timeout=0)
+        try:
+            probe.acquire()
+        except Timeout:
+            raise OutputError(f"{self._label()}: is in use by another fipy-granular process "
+                              f"(lock {lock_path}); wait for it or choose another --output") \
+                from None
+        except OSError:
+            return
+        probe.release()
+
+    # -------------------------------------------------------------- locking
+    def _acquire(self):
+        from filelock import FileLock, Timeout
+        lock_path = self.path / LOCK_NAME
+        lock = FileLock(str(lock_path), timeout=-1 if self.wait is None else self.wait)
+        try:
+            lock.acquire()
+        except Timeout:
+            raise OutputError(f"{self._label()}: is in use by another fipy-granular process "
+                              f"(lock {lock_path}); wait for it or choose another --output") \
+                from None
+        except OSError as exc:
+            raise WriteError(f"lock {lock_path}: {describe_oserror(exc)}; nothing was "
+                             "written") from None
+        self._lock = lock
+
+    def _release(self):
+        if self._lock is not None:
+            try:
+                self._lock.release()
+            finally:
+                self._lock = None
+
+    # ------------------------------------------------------------- removal
+    @staticmethod
+    def _remove_matching(directory, patterns, removed):
+        for name in sorted(os.listdir(directory)):
+            if name in (LOCK_NAME, MARKER):
+                continue
+            if not any(fnmatch.fnmatchcase(name, p) for p in patterns):
+                continue
+            path = Path(directory) / name
+            try:
+                if stat.S_ISDIR(os.lstat(path).st_mode):
+                    continue  # a directory named like a file of ours is not ours
+                os.unlink(path)
+            except FileNotFoundError:
+                continue
+            removed.append(path)
+
+    def _remove_cases(self):
+        cases = self.path / "cases"
+        try:
+            st = os.lstat(cases)
+        except FileNotFoundError:
+            return
+        if not stat.S_ISDIR(st.st_mode):
+            return
+        from filelock import FileLock, Timeout
+        for name in sorted(os.listdir(cases)):
+            case = cases / name
+            if not stat.S_ISDIR(os.lstat(case).st_mode) or read_marker(case) is None:
+                continue  # not a case of ours: left in place
+            lock_path = case / LOCK_NAME
+            lock = FileLock(str(lock_path), timeout=0 if self.wait is None else self.wait)
+            try:
+                lock.acquire()
+            except Timeout:
+                raise OutputError(f"{self._label()}: case {quote(name)} is in use by another "
+                                  f"fipy-granular process (lock {lock_path}); wait for it or "
+                                  "choose another --output") from None
+            emptied = False
+            try:
+                self._remove_matching(case, RUN_PATTERNS, self.removed)
+                if set(os.listdir(case)) <= {MARKER, LOCK_NAME}:
+                    # the case is gone: its marker and (held) lock go with it; safe since the
+                    # sweep's own lock keeps every other sweep process out
+                    for name_ in (MARKER, LOCK_NAME):
+                        try:
+                            os.unlink(case / name_)
+                            self.removed.append(case / name_)
+                        except FileNotFoundError:
+                            pass
+                    emptied = True
+            finally:
+                lock.release()
+            if emptied:
+                try:
+                    os.rmdir(case)
+                    self.removed.append(case)
+                except OSError:
+                    pass  # something new appeared in it: left in place
+        try:
+            os.rmdir(cases)
+            self.removed.append(cases)
+        except OSError:
+            pass  # not empty: foreign entries are left in place
+
+    # ------------------------------------------------------------ protocol
+    def _write_marker(self):
+        text = json.dumps({"written_by": "fipy_granular", "version": _version(),
+                           "kind": self.kind}) + "\n"
+        atomic_write_text(self.path / MARKER, text, keep="nothing else was written")
+
+    def __enter__(self):
+        state = self.check()
+        try:
+            if state == "missing":
+                self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise WriteError(f"create {self.path}: {describe_oserror(exc)}") from None
+        self._acquire()
+        try:
+            state = self.check()  # again, under the lock: another process may have been here
+            if state == "missing":  # removed between the mkdir and the lock
+                raise OutputError(f"{self._label()}: disappeared while it was being opened")
+            if self.mode == "overwrite" and state == "own":
+                try:
+                    self._remove_matching(self.path, RUN_PATTERNS if self.kind == "run"
+                                          else SWEEP_PATTERNS, self.removed)
+                    if self.kind == "sweep":
+                        self._remove_cases()
+                except OSError as exc:
+                    raise WriteError(f"overwrite {self.path}: {describe_oserror(exc)} "
+                                     f"(removed {len(self.removed)} files)") from None
+            if self.mode != "resume":
+                self._write_marker()
+        except BaseException:
+            self._release()
+            raise
+        return self
+
+    def __exit__(self, *exc):
+        self._release()
+        return False
+
+    @property
+    def locked(self):
+        """Whether this object holds the directory's lock."""
+        return self._lock is not None and self._lock.is_locked

@@ -1,0 +1,309 @@
+"""Safe to hand to a stranger: data safety, runs that stop, resumes that finish, honest ETAs.
+
+Each test drives the package the way a user does (``fipy-granular ...``), in
+process where it can and in a subprocess where signals or a second process
+are the point.
+"""
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from fipy_granular import job
+from fipy_granular.cli import main
+from fipy_granular.io import load_checkpoint, read_pvd
+
+SMALL = """
+[mixture]
+preset = "stratification"
+[silo]
+length = 30.0
+nx = 60
+[run]
+rise = 6.0
+frames = 5
+"""
+
+
+def cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "fipy_granular", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.fixture
+def small(tmp_path):
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+def one_line_error(capsys):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    return err
+
+
+# ------------------------------------------------------------ data safety
+def test_overwrite_never_deletes_a_foreign_directory(tmp_path, small, capsys):
+    thesis = tmp_path / "thesis"
+    thesis.mkdir()
+    (thesis / "thesis.tex").write_text("years of work")
+    for extra in ([], ["--overwrite"]):
+        assert main(["run", str(small), "-o", str(thesis), "--quiet", *extra]) == 2
+        assert "not a fipy-granular output directory" in one_line_error(capsys)
+    assert (thesis / "thesis.tex").read_text() == "years of work"
+    assert sorted(p.name for p in thesis.iterdir()) == ["thesis.tex"]
+
+
+def test_output_dot_in_a_working_directory_is_refused(tmp_path, small, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "notes.txt").write_text("mine")
+    assert main(["run", str(small), "-o", ".", "--overwrite", "--quiet"]) == 2
+    one_line_error(capsys)
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    assert not (tmp_path / "config.toml").exists()
+
+
+def test_output_naming_a_file_is_refused(tmp_path, small, capsys):
+    target = tmp_path / "results.txt"
+    target.write_text("keep")
+    assert main(["run", str(small), "-o", str(target), "--overwrite", "--quiet"]) == 2
+    one_line_error(capsys)
+    assert target.read_text() == "keep"
+
+
+def test_overwrite_of_its_own_directory_keeps_the_users_files(tmp_path, small, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(small), "-o", str(out), "--quiet"]) == 0
+    (out / "my_notes.txt").write_text("notes on this run")
+    assert main(["run", str(small), "-o", str(out), "--quiet"]) == 2  # exists: needs a flag
+    assert "--overwrite" in one_line_error(capsys)
+    assert main(["run", str(small), "-o", str(out), "--overwrite", "--quiet"]) == 0
+    assert (out / "my_notes.txt").read_text() == "notes on this run"
+    assert json.loads((out / "metrics.json").read_text())["steps"] > 0
+
+
+def test_results_are_written_before_the_run_is_marked_complete(tmp_path, small, monkeypatch,
+                                                               capsys):
+    out = tmp_path / "out"
+    import fipy_granular.plotting as plotting
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("float division by zero")
+    monkeypatch.setattr(plotting, "profiles_figure", broken)
+    assert main(["run", str(small), "-o", str(out), "--quiet"]) == 1
+    assert "profiles.png" in one_line_error(capsys)
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    assert meta["complete"] is False and not (out / "metrics.json").exists()
+    monkeypatch.undo()
+    # --resume finishes a run whose results are missing, without stepping again
+    assert main(["run", "--resume", str(out), "--quiet"]) == 0
+    state2, meta2 = load_checkpoint(out / "checkpoint.npz")
+    assert meta2["complete"] is True and state2["steps"] == state["steps"]
+    m = json.loads((out / "metrics.json").read_text())
+    ref = tmp_path / "ref"
+    assert main(["run", str(small), "-o", str(ref), "--quiet"]) == 0
+    m_ref = json.loads((ref / "metrics.json").read_text())
+    assert m["mass_balance"] == m_ref["mass_balance"] and m["layers"] == m_ref["layers"]
+    assert (out / "profiles.png").stat().st_size > 0
+    # and a complete run is not run again
+    assert main(["run", "--resume", str(out), "--quiet"]) == 2
+    assert "complete" in one_line_error(capsys)
+
+
+# ------------------------------------------------------------ faults
+def test_a_failing_frame_write_keeps_the_last_good_files(tmp_path, small, monkeypatch, capsys):
+    import errno
+
+    from fipy_granular.io import vtk
+    out = tmp_path / "out"
+    real = vtk.VTKSeries.write
+    calls = {"n": 0}
+
+    def full_disk(self, silo):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise job.WriteError("write deposit_00003.vti: no space left on device (ENOSPC); "
+                                 "the last good frame, checkpoint and .pvd are kept")
+        return real(self, silo)
+    monkeypatch.setattr(vtk.VTKSeries, "write", full_disk)
+    assert main(["run", str(small), "-o", str(out), "--quiet"]) == 1
+    assert "ENOSPC" in one_line_error(capsys) and errno.ENOSPC
+    assert [name for _, name in read_pvd(out / "deposit.pvd")] == \
+        [f"deposit_{k:05d}.vti" for k in range(3)]
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    assert meta["complete"] is False
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
+    monkeypatch.undo()
+    assert main(["run", "--resume", str(out), "--quiet"]) == 0
+    assert len(read_pvd(out / "deposit.pvd")) == 6
+
+
+def test_crafted_checkpoint_is_refused_with_one_line(tmp_path, small, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(small), "-o", str(out), "--quiet"]) == 0
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    meta["complete"] = False
+    (out / "metrics.json").unlink()
+    from fipy_granular.io import save_checkpoint
+    crafted = {
+        "top beyond the deposit": dict(state, top=np.full_like(state["top"], 10**9)),
+        "negative top": dict(state, top=np.full_like(state["top"], -5)),
+        "wrong shape": dict(state, h=state["h"][:-1]),
+        "NaN": dict(state, R1=np.full_like(state["R1"], np.nan)),
+        "inconsistent books": dict(state, colvol=state["colvol"] * 2),
+        "surface off the deposit": dict(state, h=state["h"] + 1.0),
+    }
+    for why, bad in crafted.items():
+        save_checkpoint(out / "checkpoint.npz", bad, meta)
+        assert main(["run", "--resume", str(out), "--quiet"]) == 2, why
+        one_line_error(capsys)
+    for why, bad_meta in {"frames not this run's": dict(meta, frames=[0.0, 1e300]),
+                          "frames not a list": dict(meta, frames="x" * 10**5),
+                          "wall time": dict(meta, wall_time=-1)}.items():
+        save_checkpoint(out / "checkpoint.npz", state, bad_meta)
+        assert main(["run", "--resume", str(out), "--quiet"]) == 2, why
+        assert len(one_line_error(capsys)) < 400
+
+
+def test_two_runs_on_one_directory(tmp_path):
+    cfg = tmp_path / "long.toml"
+    cfg.write_text(SMALL.replace("rise = 6.0", "rise = 400.0").replace("frames = 5",
+                                                                       "frames = 400"))
+    out = tmp_path / "out"
+    first = subprocess.Popen([sys.executable, "-m", "fipy_granular", "run", str(cfg), "-o",
+                              str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 60
+        while not (out / "checkpoint.npz").exists() and time.time() < deadline:
+            time.sleep(0.05)
+        assert first.poll() is None
+        for args in (["run", str(cfg), "-o", str(out), "--overwrite"],
+                     ["run", "--resume", str(out)], ["run", str(cfg), "-o", str(out)]):
+            res = cli(*args, "--quiet")
+            assert res.returncode == 2, args
+            assert "in use" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+        assert first.poll() is None  # the live run was left alone
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=60)
+    assert first.returncode == 130
+    before = load_checkpoint(out / "checkpoint.npz")[0]["steps"]
+    assert before > 0
+    assert "rise = 400.0" in (out / "config.toml").read_text()  # never a mixed directory
+
+
+# ------------------------------------------------------------ runs that stop
+RESUME = SMALL.replace("frames = 5", "frames = 20\ncheckpoint_seconds = 0.0").replace(
+    "nx = 60", "nx = 300").replace("rise = 6.0", "rise = 10.0")
+
+
+def test_a_resumed_run_has_exactly_the_frames_of_an_uninterrupted_one(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(RESUME)
+    ref = tmp_path / "ref"
+    assert cli("run", str(cfg), "-o", str(ref), "--quiet").returncode == 0
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "fipy_granular", "run", str(cfg), "-o",
+                             str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            if len(load_checkpoint(out / "checkpoint.npz")[1]["frames"]) >= 6:
+                break
+        except Exception:  # noqa: BLE001 - not written yet
+            pass
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert cli("run", "--resume", str(out), "--quiet").returncode == 0
+    assert read_pvd(out / "deposit.pvd") == read_pvd(ref / "deposit.pvd")
+    assert read_pvd(out / "surface.pvd") == read_pvd(ref / "surface.pvd")
+    a, b = load_checkpoint(out / "checkpoint.npz")[0], load_checkpoint(ref / "checkpoint.npz")[0]
+    assert a["steps"] == b["steps"]
+    np.testing.assert_array_equal(a["vol1"], b["vol1"])
+
+
+def test_sigterm_is_honoured_within_seconds_whatever_the_size(tmp_path):
+    """nx = 40000: one chunk of the old 5000 steps took about 14 s here."""
+    cfg = tmp_path / "big.toml"
+    cfg.write_text("""
+[silo]
+length = 1000.0
+nx = 40000
+ny = 10
+[run]
+rise = 1.0
+frames = 2
+vtk = false
+pictures = false
+""")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "fipy_granular", "run", str(cfg), "-o",
+                             str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (out / "checkpoint.npz").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(3.0)  # well into the stepping
+    assert proc.poll() is None
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    waited = time.monotonic() - sent
+    assert proc.returncode == 130 and "--resume" in err
+    assert waited < 3.0, waited
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    assert state["t"] > 0 and state["steps"] > 0 and meta["complete"] is False
+
+
+def test_eta_is_right_within_a_factor_two_from_the_first_update(tmp_path, monkeypatch):
+    monkeypatch.setattr(job, "_LOG_SECONDS", 0.5)
+    cfg = tmp_path / "c.toml"
+    # about 4 s of stepping here (600 cells, 87,000 steps)
+    cfg.write_text(SMALL.replace("nx = 60", "nx = 600").replace("length = 30.0", "length = 60.0")
+                   .replace("rise = 6.0", "rise = 2.0") + "pictures = false\nvtk = false\n")
+    stream = io.StringIO()
+    stream.isatty = lambda: False
+    from fipy_granular.config import load
+    start = time.monotonic()
+    result = job.run_job(load(cfg), output=tmp_path / "out", stream=stream)
+    total = time.monotonic() - start
+    lines = [ln for ln in stream.getvalue().splitlines() if ln.startswith("[fipy-granular]")]
+    assert len(lines) >= 3, lines
+    first = lines[0]
+    elapsed = float(first.split(" s elapsed")[0].split(", ")[-1])
+    left = float(first.split("~")[1].split(" s left")[0])
+    actual = result["elapsed_s"] - elapsed
+    assert 0.5 * actual <= left <= 2.0 * actual, (left, actual, first)
+    # "elapsed" of the last line and the done line's elapsed agree
+    last_elapsed = float(lines[-1].split(" s elapsed")[0].split(", ")[-1])
+    assert "(100%)" in lines[-1] and abs(last_elapsed - result["elapsed_s"]) < 1.0
+    assert result["elapsed_s"] <= total
+
+
+# ------------------------------------------------------------ refusals before starting
+def test_dry_run_prints_the_estimate_and_writes_nothing(tmp_path, small, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(small), "--dry-run"]) == 0
+    text = capsys.readouterr().out
+    for word in ("cells", "steps", "memory", "disk", "expected time", "per cell and step"):
+        assert word in text, word
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["small.toml"]
+
+
+def test_steady_prints_a_summary_and_json_on_request(capsys, tmp_path):
+    assert main(["steady", "--preset", "case-b"]) == 0
+    text = capsys.readouterr().out
+    assert "phi1" in text and "deg" in text and not text.lstrip().startswith("{")
+    assert main(["steady", "--preset", "case-b", "--json"]) == 0
+    assert "phi1" in json.loads(capsys.readouterr().out)
+    assert main(["steady", "--plot", str(tmp_path / "missing" / "x.png")]) == 2
+    assert "does not exist" in one_line_error(capsys)
