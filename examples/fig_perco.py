@@ -27,7 +27,7 @@ def fill(mixture, length=100.0, nx=200, rise=50.0, feed=(0.5, 0.5), surface_laye
     height = 0.9 * length + rise + 20.0
     silo = fg.Silo(mixture, length, nx, height, int(2 * height), feed=feed,
                    surface_layer=surface_layer)
-    silo.advance((0.45 * length**2 + rise * length) / sum(feed))
+    silo.advance(fg.fill_duration(mixture, length, rise, feed))
     return silo
 
 

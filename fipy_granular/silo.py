@@ -280,6 +280,7 @@ class Silo:
         self._initial_totals = self.deposit.totals()
         self._table = mixture.collision_table(theta_max=_THETA_MAX)
         self._fipy = None
+        self._writers = {}
 
     # ------------------------------------------------------------------ state
     @property
@@ -442,8 +443,7 @@ class Silo:
         times = frame_times(until, every=every, start=self.t)
         ctl = Controller(self, times)
         if output is not None:
-            from .io.vtk import VTKSeries
-            writer = VTKSeries(output)
+            writer = self._series(output)
             ctl.add_frame_handler(lambda silo, k: writer.write(silo))
         if on_frame is not None:
             ctl.add_frame_handler(lambda silo, k: on_frame(silo) if k > 0 else None)
@@ -451,6 +451,16 @@ class Silo:
             ctl.add_wall_handler(progress, 0.0)
         ctl.run()
         return self
+
+    def _series(self, output):
+        """The ParaView series this silo writes into ``output`` (continued by later runs)."""
+        from pathlib import Path
+
+        from .io.vtk import VTKSeries
+        key = str(Path(output).resolve())
+        if key not in self._writers:
+            self._writers[key] = VTKSeries(output)
+        return self._writers[key]
 
     # ------------------------------------------------------------ checkpoints
     @property

@@ -233,12 +233,23 @@ def run_case(raw_cfg, directory):
         return dict(status="done", metrics=metrics, error="")
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
         message = _error_line(exc)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-            (out / "error.txt").write_text(message + "\n")
-        except OSError:
-            pass
+        _record_error(out, message)
         return dict(status="failed", metrics=None, error=message)
+
+
+def _record_error(out, message):
+    """``error.txt`` in a case directory that is the package's own (made so if missing)."""
+    from .io.atomic import atomic_write_text
+    from .io.outdir import OutputDirectory, directory_state
+    try:
+        state = directory_state(out)
+        if state in ("missing", "empty"):
+            with OutputDirectory(out, "new", kind="run"):
+                atomic_write_text(out / "error.txt", message + "\n")
+        elif state == "own":
+            atomic_write_text(out / "error.txt", message + "\n")
+    except Exception:  # noqa: BLE001 - the error is in the summary all the same
+        pass
 
 
 def classify_regime(metrics, min_pairs=2, min_swing=0.5, max_front=0.25, length=None):
@@ -294,16 +305,14 @@ def _summary(spec, cases, results, ids, resolved):
 
 
 def _write_summary(out, table, ds):
-    from .io.vtk import atomic_write_text
+    from .io.atomic import atomic_write_bytes, atomic_write_text
     atomic_write_text(out / "summary.csv", table.to_csv(index=False))
-    tmp = out / ".summary.nc.tmp"
     clean = ds.copy()
     for name, var in clean.data_vars.items():  # netCDF3 has no object dtype
         if var.dtype == object:
             clean[name] = var.astype(str)
     clean.attrs["columns"] = ", ".join(SUMMARY_COLUMNS)
-    clean.to_netcdf(tmp, engine="scipy")
-    os.replace(tmp, out / "summary.nc")
+    atomic_write_bytes(out / "summary.nc", clean.to_netcdf(engine="scipy"))
 
 
 def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None,
@@ -334,8 +343,17 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
     # the resolved configs run (path geometries absolute); an unresolvable one fails in run_case
     cases = [(values, raw if cfg is None else cfg) for (values, raw), cfg in zip(cases, resolved)]
     out = Path(output)
-    (out / "cases").mkdir(parents=True, exist_ok=True)
-    from .io.vtk import atomic_write_text
+    from .io.outdir import OutputDirectory, directory_state
+    # a sweep directory is the package's own and locked by this driver for the whole sweep:
+    # a re-run continues it (finished cases are skipped), a second sweep on it is refused
+    mode = "resume" if directory_state(out) == "own" else "new"
+    with OutputDirectory(out, mode, kind="sweep"):
+        return _run_sweep(spec, cases, resolved, ids, out, client, workers, scheduler, progress)
+
+
+def _run_sweep(spec, cases, resolved, ids, out, client, workers, scheduler, progress):
+    (out / "cases").mkdir(exist_ok=True)
+    from .io.atomic import atomic_write_text
     atomic_write_text(out / "sweep.json", json.dumps(spec, indent=2, default=str))
 
     from dask.distributed import Client, LocalCluster, as_completed

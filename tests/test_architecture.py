@@ -22,7 +22,8 @@ def imports(path):
     return out
 
 
-@pytest.mark.parametrize("module", ["mixture.py", "steady.py", "presets.py"])
+@pytest.mark.parametrize("module", ["mixture.py", "steady.py", "presets.py",
+                                    "steady_cylindrical.py", "errors.py", "controller.py"])
 def test_physics_imports_no_fipy_io_or_cli(module):
     names = imports(PKG / module)
     for banned in ("fipy", "pyvista", "matplotlib", ".io", ".cli", ".job", ".silo", "argparse"):
@@ -40,3 +41,14 @@ def test_only_the_cli_reads_the_command_line():
         if path.name in ("cli.py", "__main__.py"):
             continue
         assert "sys.argv" not in path.read_text(), path
+
+
+def test_errors_are_the_lowest_floor():
+    """errors.py imports nothing of the package, so every room may use it."""
+    assert not any(n.startswith(".") for n in imports(PKG / "errors.py"))
+
+
+def test_the_controller_knows_no_model():
+    """The one owner of time drives any model: it imports none of them, nor any writer."""
+    names = imports(PKG / "controller.py")
+    assert not any(n.startswith(".") for n in names), names

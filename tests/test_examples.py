@@ -57,7 +57,8 @@ def test_segregation_strength(tmp_path):
 def test_regime_map_corners(tmp_path):
     """A reduced map: the three regimes where the full map (README) puts them."""
     from examples import regime_map
-    out = regime_map.run(tmp_path, diffs=[-8.0, 12.0], lams=[0.0, 12.0, 40.0])
+    out = regime_map.run(tmp_path, workdir=tmp_path / "sweep", diffs=[-8.0, 12.0],
+                         lams=[0.0, 12.0, 40.0])
     reg = out["regimes"]
     assert reg[0, 0] == "continuous segregation" and reg[1, 0] == "continuous segregation"
     assert reg[0, 2] == "complete segregation"

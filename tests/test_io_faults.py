@@ -24,7 +24,7 @@ from fipy_granular.io import outdir as outdir_mod
 from fipy_granular.io import vtk as vtk_mod
 from fipy_granular.io import (LOCK_NAME, MARKER, OutputDirectory, VTKSeries, atomic_write_bytes,
                               atomic_write_text, load_checkpoint, read_marker, read_pvd,
-                              save_checkpoint, silo_checkpoint_spec)
+                              save_checkpoint)
 
 
 def one_line(exc):
@@ -535,7 +535,7 @@ def test_silo_spec_refuses_a_top_that_would_index_outside_the_arrays(tmp_path):
     from fipy_granular import presets
     from fipy_granular.silo import Silo
     silo = Silo(presets.case_c(), 20.0, 12, 40.0, 10, initial="heap")
-    spec = silo_checkpoint_spec(silo)
+    spec = silo.state_spec()
     assert spec["top"] == ((12,), "i", 0, 10)
     path = tmp_path / "checkpoint.npz"
     save_checkpoint(path, silo.state(), {"version": "x"})
@@ -550,7 +550,7 @@ def test_silo_spec_refuses_a_top_that_would_index_outside_the_arrays(tmp_path):
             load_checkpoint(path, spec=spec)
     other = Silo(presets.case_c(), 20.0, 20, 40.0, 10, initial="heap")
     with pytest.raises(CheckpointError, match=r"has shape \(12,\), expected \(20,\)"):
-        load_checkpoint(path, spec=silo_checkpoint_spec(other))
+        load_checkpoint(path, spec=other.state_spec())
 
 
 # --------------------------------------------------------------------------- output dirs

@@ -307,3 +307,23 @@ def test_steady_prints_a_summary_and_json_on_request(capsys, tmp_path):
     assert "phi1" in json.loads(capsys.readouterr().out)
     assert main(["steady", "--plot", str(tmp_path / "missing" / "x.png")]) == 2
     assert "does not exist" in one_line_error(capsys)
+
+
+def test_sweeps_refuse_foreign_directories_and_a_second_sweep(tmp_path):
+    from fipy_granular import sweep
+    from fipy_granular.errors import OutputError
+    from fipy_granular.io.outdir import OutputDirectory
+    spec = {"base": {"silo": {"length": 20.0, "nx": 20}, "run": {"rise": 1.0, "frames": 2,
+                                                                  "vtk": False,
+                                                                  "pictures": False}},
+            "axes": {"mixture.lam": [4.0]}}
+    foreign = tmp_path / "data"
+    foreign.mkdir()
+    (foreign / "measurements.csv").write_text("1,2,3")
+    with pytest.raises(OutputError, match="not a fipy-granular output directory"):
+        sweep(spec, output=foreign, workers=1, progress=False)
+    assert sorted(p.name for p in foreign.iterdir()) == ["measurements.csv"]
+    own = tmp_path / "study"
+    with OutputDirectory(own, "new", kind="sweep"):  # a live sweep holds the directory
+        with pytest.raises(OutputError, match="in use"):
+            sweep(spec, output=own, workers=1, progress=False)

@@ -8,10 +8,10 @@ directories are the package's own only (:class:`OutputDirectory`).
 """
 
 from .atomic import atomic_write_bytes, atomic_write_text
-from .checkpoint import load_checkpoint, save_checkpoint, silo_checkpoint_spec, state_spec
+from .checkpoint import load_checkpoint, save_checkpoint
 from .outdir import LOCK_NAME, MARKER, OutputDirectory, read_marker
 from .vtk import VTKSeries, read_pvd, silo_datasets
 
 __all__ = ["VTKSeries", "read_pvd", "silo_datasets", "save_checkpoint", "load_checkpoint",
-           "silo_checkpoint_spec", "state_spec", "atomic_write_text", "atomic_write_bytes",
+           "atomic_write_text", "atomic_write_bytes",
            "OutputDirectory", "MARKER", "LOCK_NAME", "read_marker"]

@@ -6,7 +6,7 @@ and re-opens the temporary file (its member list) before the rename.
 A checkpoint read on resume is untrusted input: compiled kernels index
 arrays with its ``top`` column, so a crafted file could make them write
 outside their arrays.  :func:`load_checkpoint` with a ``spec``
-(``{name: (shape, kind, lo, hi)}``, see :func:`silo_checkpoint_spec`) checks
+(``{name: (shape, kind, lo, hi)}``, e.g. :meth:`fipy_granular.silo.Silo.state_spec`) checks
 the file size, the zip members, each ``.npy`` header (shape and dtype, read
 before any array data), then finiteness and bounds; every failure is a
 :class:`CheckpointError` with one line.
@@ -27,8 +27,8 @@ from numpy.lib import format as npy_format
 from ..errors import CheckpointError, quote
 from .atomic import atomic_write_bytes, describe_oserror
 
-__all__ = ["save_checkpoint", "load_checkpoint", "CheckpointError", "silo_checkpoint_spec",
-           "state_spec", "CHECKPOINT_MAX_BYTES", "META_MAX_CHARS"]
+__all__ = ["save_checkpoint", "load_checkpoint", "CheckpointError", "CHECKPOINT_MAX_BYTES",
+           "META_MAX_CHARS"]
 
 #: the largest checkpoint :func:`load_checkpoint` opens unless told otherwise
 CHECKPOINT_MAX_BYTES = 2 * 2**30
@@ -69,38 +69,6 @@ def save_checkpoint(path, state, meta):
         return None
 
     atomic_write_bytes(path, buf.getbuffer(), verify=verify, keep=_KEEP)
-
-
-def state_spec(state, bounds=None):
-    """A spec for :func:`load_checkpoint` with the shapes and kinds of ``state``.
-
-    ``bounds`` maps names to ``(lo, hi)`` (inclusive, ``None`` for open);
-    floats are kind ``'f'`` (float64), integers ``'i'`` (int64).
-    """
-    bounds = bounds or {}
-    spec = {}
-    for name, value in state.items():
-        arr = np.asarray(value)
-        kind = "i" if arr.dtype.kind in "iub" else "f"
-        lo, hi = bounds.get(name, (None, None))
-        spec[name] = (tuple(arr.shape), kind, lo, hi)
-    return spec
-
-
-def silo_checkpoint_spec(silo):
-    """The spec of a checkpoint of ``silo`` (a :class:`~fipy_granular.silo.Silo`).
-
-    Shapes and kinds are those of ``silo.state()``; volumes, rolling
-    densities, times and step counts must be >= 0 and ``top`` (the row index
-    of each column's stack, used by compiled code) lies in ``[0, ny]``.
-    """
-    state = silo.state()
-    ny = int(silo.deposit.ny)
-    bounds = {k: (0.0, None) for k in ("h", "R1", "R2", "t", "vol1", "vol2", "tsum", "colvol",
-                                       "layer1", "layer2", "layert")}
-    bounds["steps"] = (0, None)
-    bounds["top"] = (0, ny)
-    return state_spec(state, bounds)
 
 
 def _fail(path, reason):
