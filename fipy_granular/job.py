@@ -31,12 +31,13 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .config import build, config_hash, estimate, load, resolve, to_toml
+from .config import config_hash, estimate, load, resolve, to_toml
 from .controller import Controller, frame_times
 from .errors import CheckpointError, ConfigError, SimulationError, WriteError
 from .io.checkpoint import load_checkpoint, save_checkpoint
 from .io.outdir import OutputDirectory
 from .io.vtk import VTKSeries, atomic_write_text
+from .kinds import kind_of
 
 __all__ = ["run_job", "dry_run", "Interrupted", "metrics", "summarise", "CHECKPOINT_FORMAT"]
 
@@ -62,14 +63,13 @@ class _Progress:
     resumed run as well.
     """
 
-    def __init__(self, until, gamma, d, t_start, h_start, quiet=False, stream=None):
-        self.until, self.gamma, self.d = until, gamma, d
+    def __init__(self, until, gamma, describe, t_start, quiet=False, stream=None):
+        self.until, self.gamma, self.describe = until, gamma, describe
         self.stream = sys.stderr if stream is None else stream
         self.quiet = quiet
         self.bar = None
         self.start = time.monotonic()
         self.t_start = t_start
-        self.h_start = h_start
         self.last_log = self.start
         if not quiet and self.stream.isatty():
             try:
@@ -99,13 +99,13 @@ class _Progress:
     def __call__(self, silo):
         if self.quiet:
             return
-        rise = (float(np.mean(silo.h)) - self.h_start) / self.d
+        text = self.describe(silo)
         done = silo.t / self.until if self.until > 0 else 1.0
         eta = self.eta(silo.t)
         eta_text = "?" if not math.isfinite(eta) else f"{eta:.0f} s"
         if self.bar is not None:
             self.bar.n = round(silo.t * self.gamma, 6)
-            self.bar.set_postfix_str(f"mean rise {rise:.1f} d, {silo.steps} steps, "
+            self.bar.set_postfix_str(f"{text}, {silo.steps} steps, "
                                      f"{self.elapsed:.0f} s elapsed, ~{eta_text} left",
                                      refresh=False)
             self.bar.refresh()
@@ -113,7 +113,7 @@ class _Progress:
         now = time.monotonic()
         if now - self.last_log >= _LOG_SECONDS or done >= 1.0:
             print(f"[fipy-granular] t = {silo.t * self.gamma:.1f}/{self.until * self.gamma:.1f} "
-                  f"({100 * done:.0f}%), mean rise {rise:.1f} d, {silo.steps} steps, "
+                  f"({100 * done:.0f}%), {text}, {silo.steps} steps, "
                   f"{self.elapsed:.0f} s elapsed, ~{eta_text} left", file=self.stream,
                   flush=True)
             self.last_log = now
@@ -173,7 +173,7 @@ def _check_meta(meta, times, where):
         raise bad("complete: not true or false")
 
 
-def _resume_state(cfg, out, silo_spec_of):
+def _resume_state(cfg, out):
     """The config, checkpoint state and meta of an existing run directory, all checked."""
     cfg_path, ckpt = out / "config.toml", out / "checkpoint.npz"
     if not cfg_path.is_file() or not ckpt.is_file():
@@ -183,9 +183,10 @@ def _resume_state(cfg, out, silo_spec_of):
         raise CheckpointError(f"resume = {str(out)!r}: the checkpoint was made by a different "
                               "config (compare with its config.toml); run without --resume or "
                               "with that config")
-    spec = silo_spec_of(stored)
+    kind = kind_of(stored)
+    spec = kind.state_spec(stored)
     state, meta = load_checkpoint(ckpt, spec=spec, max_bytes=_checkpoint_bytes(spec))
-    times = frame_times(_until(stored), frames=stored["run"]["frames"])
+    times = frame_times(kind.until(stored), frames=stored["run"]["frames"])
     _check_meta(meta, times, str(out))
     if meta.get("config_hash") != config_hash(stored):
         raise CheckpointError(f"resume = {str(out)!r}: checkpoint and config.toml do not belong "
@@ -194,20 +195,6 @@ def _resume_state(cfg, out, silo_spec_of):
         raise CheckpointError(f"resume = {str(out)!r}: checkpoint time {state['t']!r} outside "
                               f"the run [0, {times[-1]:g}]")
     return stored, state, meta
-
-
-def _until(cfg):
-    from .config import _plan
-    return _plan(cfg)["duration"] / cfg["mixture"]["gamma"]
-
-
-def _spec_of(cfg):
-    """The checkpoint spec of the silo a config builds, without building it."""
-    from .silo import Silo
-    s = cfg["silo"]
-    fake = Silo.__new__(Silo)
-    fake.nx, fake.ny = s["nx"], s["ny"]
-    return Silo.state_spec(fake)
 
 
 def _check_disk(cfg, out):
@@ -253,15 +240,15 @@ def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet
     given = None if cfg is None else resolve(cfg)
     if not resume:
         cfg = resolve(given)
-        silo, plan = build(cfg)  # every check happens here, before any file is written
+        silo, plan = kind_of(cfg).build(cfg)  # every check happens here, before any write
         _check_disk(cfg, out)
     mode = "resume" if resume else ("overwrite" if overwrite else "new")
     with OutputDirectory(out, mode, kind="run"):
         if resume:
-            cfg, state, meta = _resume_state(given, out, _spec_of)
+            cfg, state, meta = _resume_state(given, out)
             if meta.get("complete") and (out / "metrics.json").is_file():
                 raise ConfigError(f"resume = {str(out)!r}: that run is complete")
-            silo, plan = build(cfg)
+            silo, plan = kind_of(cfg).build(cfg)
             silo.restore(state)  # checked against the silo's spec and books
             silo.wall_time = float(meta.get("wall_time", 0.0))
             frames = [float(t) for t in meta.get("frames", [])]
@@ -271,18 +258,20 @@ def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet
         else:
             atomic_write_text(out / "config.toml", to_toml(cfg))
             frames, frame_means, elapsed0 = [], [], 0.0
-            h_start = float(np.mean(silo.h))
+            h_start = kind_of(cfg).start_value(silo)
             save_checkpoint(out / "checkpoint.npz", silo.state(),
                             _meta(cfg, silo, False, frames, frame_means, 0.0, h_start))
         return _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, stream)
 
 
 def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, stream):
+    kind = kind_of(cfg)
     times = frame_times(plan["until"], frames=cfg["run"]["frames"])
     ctl = Controller(silo, times, frames_done=len(frames))
     silo.advance(silo.t, max_steps=0)  # compile (or load) the kernels before timing
-    progress = _Progress(plan["until"], plan["gamma"], plan["grain_size"], silo.t, h_start,
-                         quiet=quiet, stream=stream)
+    progress = _Progress(plan["until"], plan["gamma"],
+                         lambda s: kind.progress_text(s, h_start), silo.t, quiet=quiet,
+                         stream=stream)
 
     def checkpoint(s, complete=False):
         save_checkpoint(out / "checkpoint.npz", s.state(),
@@ -291,12 +280,12 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
 
     if cfg["run"]["vtk"]:
         writer = VTKSeries(out, frames=frames)
-        ctl.add_frame_handler(lambda s, k: writer.write(s))
+        ctl.add_frame_handler(lambda s, k: writer.write_datasets(s.t, kind.datasets(s)))
 
     def record(s, k):
         frames.append(s.t)
         if k > 0:
-            frame_means.append((s.t, float(np.mean(s.h))))
+            frame_means.append((s.t, kind.frame_value(s)))
     ctl.add_frame_handler(record)
     ctl.add_wall_handler(progress, 0.0)
     ctl.add_wall_handler(checkpoint, cfg["run"]["checkpoint_seconds"])
@@ -321,19 +310,20 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
             signal.signal(sig, handler)
 
     # results first, then the mark of completion
-    result = metrics(silo, cfg, frame_means)
+    result = kind.metrics(silo, frame_means, config_hash(cfg))
     result["elapsed_s"] = elapsed0 + progress.elapsed
     result.setdefault("units", {})["elapsed_s"] = "s: wall time of the job, writing included"
+    if cfg["run"]["vtk"]:
+        _draw(silo, out, kind.final_outputs(silo))
     if cfg["run"]["pictures"]:
-        _pictures(silo, out)
+        _draw(silo, out, kind.pictures(silo))
     atomic_write_text(out / "metrics.json", json.dumps(result, indent=2, default=float) + "\n")
     checkpoint(silo, complete=True)
     return result
 
 
-def _pictures(silo, out):
-    from .plotting import deposit_figure, profiles_figure
-    for name, draw in (("deposit.png", deposit_figure), ("profiles.png", profiles_figure)):
+def _draw(silo, out, outputs):
+    for name, draw in outputs:
         try:
             draw(silo, out / name)
         except WriteError:
@@ -345,10 +335,9 @@ def _pictures(silo, out):
                              "run.pictures = false") from None
 
 
-def metrics(silo, cfg, frame_means=()):
+def metrics(model, cfg, frame_values=()):
     """Numbers that describe a finished run, each with its unit (see ``units``)."""
-    from .analysis import run_metrics
-    return run_metrics(silo, frame_means, config_hash=config_hash(cfg))
+    return kind_of(cfg).metrics(model, frame_values, config_hash(cfg))
 
 
 def dry_run(cfg=None, measure=True):
@@ -364,7 +353,7 @@ def dry_run(cfg=None, measure=True):
     lines = [f"cells: {s['nx']} along the slope, deposit {s['nx']} x {s['ny']} = "
              f"{s['nx'] * s['ny']:,}",
              f"steps: about {est['steps']:,.0f} (duration "
-             f"{_until(cfg) * cfg['mixture']['gamma']:.6g} / gamma)",
+             f"{kind_of(cfg).until(cfg) * cfg['mixture']['gamma']:.6g} / gamma)",
              f"memory: about {est['memory_bytes'] / 1e6:,.1f} MB",
              f"disk: {est['frame_bytes'] / 1e6:,.2f} MB per frame x {r['frames'] + 1} frames"
              f"{'' if r['vtk'] else ' (run.vtk = false: none written)'}, checkpoint "
@@ -385,7 +374,7 @@ def measure_cost(cfg, seconds=0.3):
     nx = min(cfg["silo"]["nx"], 2000)
     small["silo"].update(nx=nx, length=cfg["silo"]["length"] * nx / cfg["silo"]["nx"],
                          height=None, ny=None)
-    silo, plan = build(resolve(small))
+    silo, plan = kind_of(cfg).build(resolve(small))
     silo.advance(silo.t, max_steps=0)  # compile first
     steps, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds and silo.t < plan["until"]:
@@ -394,20 +383,19 @@ def measure_cost(cfg, seconds=0.3):
 
 
 def summarise(directory):
-    """Lines describing an output directory (for ``fipy-granular info``)."""
+    """Lines describing an output directory (for ``fipy-granular info``), units with numbers."""
     out = Path(directory)
     if not (out / "config.toml").is_file():
         raise ConfigError(f"directory = {str(out)!r}: not a fipy-granular output directory "
                           "(no config.toml)")
     cfg = load(out / "config.toml")
+    kind = kind_of(cfg)
     g = cfg["mixture"]["gamma"]
     lines = [f"run in {out}",
-             f"  mixture: preset {cfg['mixture']['preset']!r}, lambda = {cfg['mixture']['lam']:g}",
-             f"  silo: L = {cfg['silo']['length']:g} d, {cfg['silo']['nx']} x {cfg['silo']['ny']} "
-             f"cells, geometry {cfg['silo']['geometry']!r}, start {cfg['silo']['initial']!r}",
-             f"  feed: J1 = {cfg['feed']['J1']:g}, J2 = {cfg['feed']['J2']:g} v d"]
+             f"  mixture: preset {cfg['mixture']['preset']!r}, lambda = "
+             f"{cfg['mixture']['lam']:g}"] + kind.summary_lines(cfg)
     if (out / "checkpoint.npz").is_file():
-        spec = _spec_of(cfg)
+        spec = kind.state_spec(cfg)
         try:
             state, meta = load_checkpoint(out / "checkpoint.npz", spec=spec,
                                           max_bytes=_checkpoint_bytes(spec))
@@ -422,7 +410,10 @@ def summarise(directory):
     if (out / "metrics.json").is_file():
         try:
             m = json.loads((out / "metrics.json").read_text()[:2**20])
-            lines += _metric_lines(m)
+            lines += kind.metric_lines(m)
+            lines.append(f"  {m['steps']} steps; {_fmt(m['wall_time_s'])} s computing"
+                         + (f", {_fmt(m['elapsed_s'])} s in all" if m.get("elapsed_s")
+                            is not None else ""))
         except (ValueError, KeyError, TypeError) as exc:
             lines.append(f"  metrics.json: unreadable ({type(exc).__name__})")
     return lines
@@ -430,16 +421,3 @@ def summarise(directory):
 
 def _fmt(value, digits=3):
     return "none" if value is None else f"{value:.{digits}g}"
-
-
-def _metric_lines(m):
-    mb, lay, front, rise = m["mass_balance"], m["layers"], m["segregation_front"], m["rise_rate"]
-    return [
-        f"  mass balance: relative residual {_fmt(mb['species1']['relative_residual'], 2)} "
-        f"(species 1), {_fmt(mb['species2']['relative_residual'], 2)} (species 2)",
-        f"  rise rate: {_fmt(rise['measured'])} d per 1/gamma (expected {_fmt(rise['expected'])})",
-        f"  segregation front: width {_fmt(front['width'])} d at height {_fmt(front['y'])} d",
-        f"  layers at x = {_fmt(lay['x'])} d: {lay['count']} pairs, wavelength "
-        f"{_fmt(lay['wavelength'])} d",
-        f"  {m['steps']} steps; {_fmt(m['wall_time_s'])} s computing"
-        + (f", {_fmt(m['elapsed_s'])} s in all" if m.get("elapsed_s") is not None else "")]

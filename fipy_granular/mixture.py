@@ -8,7 +8,7 @@ de Gennes, "Surface flows of granular mixtures III: canonical model".
 The exchange of rolling species ``a`` with the static phase is
 ``Gamma = M(theta, phi) . (R_1, R_2 exp(-lambda R_1/R))`` (eq. canonical, with
 the percolation screening of section "Complete segregation and
-stratification"; the sign of the exponent is the one of ``MODEL.md``).
+stratification"; the sign of the exponent: docs/model.md, section 2.6).
 """
 
 import math
@@ -343,7 +343,7 @@ class Mixture:
                 c["x1"] * phi2, c["d2"] * phi2 - c["z2"] * phi1)
 
     def screening(self, R1, R2):
-        """Percolation factor ``exp(-lambda R_1 / R)`` applied to ``R_2`` (MODEL.md)."""
+        """Percolation factor ``exp(-lambda R_1 / R)`` applied to ``R_2`` (docs/model.md, section 2.6)."""
         R1 = np.asarray(R1, dtype=float)
         R = R1 + np.asarray(R2, dtype=float)
         if self.lam == 0.0:

@@ -13,7 +13,7 @@ point ``f(L) = J_1 / J``: writing ``phi_1 = f (1 + (1 - f) r)``,
     D = x_1 f + x_2 (1 - f) e + v/x,   S = f + (1 - f) e,   e = exp(-lambda f),
 
 which has no cancellation as f -> 0 or 1 (so the power law of eq. fit is
-resolved down to x = 1e-30 L).  Without percolation this is MODEL.md's
+resolved down to x = 1e-30 L).  Without percolation this is docs/model.md's (section 4.5)
 ``phi_1 = f (x_1 + v/x + gamma psi_12 (1-f)) / (x_1 f + x_2 (1-f) + v/x)``;
 dropping the ``v/x`` terms gives the paper's leading order (eqs. theta, phii).
 """
@@ -196,7 +196,7 @@ def steady_fill(mixture, length, feed_fraction, x=None, exact=True, flux=1.0, po
     x : array_like, optional
         Ascending positions in (0, L]; default ``points`` equal steps up to L.
     exact : bool
-        Keep the ``v/x`` terms (MODEL.md); ``False`` gives the paper's
+        Keep the ``v/x`` terms (docs/model.md, section 4.2); ``False`` gives the paper's
         leading order (eqs. theta, phii), which depends on x/L only.
     flux : float
         Total influx ``J = J_1 + J_2`` (sets ``w = J / L`` and the scale of R).
@@ -349,7 +349,7 @@ def power_law(mixture, feed_fraction=None):
     ``xi(phi_1) = gamma psi_12(phi_1) + Delta x_12`` (below eq. phii), so r
     has the sign of xi.  Going down the slope (x decreasing), f moves
     against r: towards 0 where r > 0, towards 1 where r < 0.  The ends
-    decide (MODEL.md, "Which species vanishes at the wall"):
+    decide (docs/model.md, section 4.5):
 
     - ``xi(0) > 0`` and ``xi(1) > 0``: species 1 vanishes, ``R_1/R ~ A x^eta``,
       ``eta = xi(0) / x_2(theta_22)`` (eq. fit);
@@ -446,7 +446,7 @@ def fit_power_law(profile, x_max):
 
 
 def minimal_model_profile(x, length, feed_fraction, eta):
-    """Closed-form leading-order profile of the minimal model (MODEL.md).
+    """Closed-form leading-order profile of the minimal model (docs/model.md, section 4.6).
 
     ``f = 1 / (1 + ((1 - f_0)/f_0) (x/L)^(-eta))``, ``phi_1 = f (1 + eta (1 - f))``
     with ``eta = gamma psi_12 / m``.  Returns ``(f, phi1)``.

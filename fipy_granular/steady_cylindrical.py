@@ -1,6 +1,6 @@
 """Steady filling of a cylindrical silo fed through a central spout.
 
-Geometry (MODEL.md, "Steady filling, derived", cylindrical paragraph).  A
+Geometry (docs/model.md, sections 5.1-5.2).  A
 cylinder of wall radius ``r_w`` is fed through a central spout of radius
 ``r_s`` with volume rates ``Q_1``, ``Q_2`` (volume per unit time).  The heap is
 a cone from ``r_s`` to ``r_w``; grains roll radially outwards at speed ``v``
@@ -98,7 +98,7 @@ class CylindricalSteadyProfile:
     """A steady filling profile of a cylindrical silo; arrays along ascending r.
 
     ``r`` radii in ``[r_s, r_w)``; ``R, R1, R2`` rolling thicknesses; ``theta``
-    the slope ``-dh/dr`` (radians; the grains roll outwards, so as in MODEL.md
+    the slope ``-dh/dr`` (radians; the grains roll outwards, so as in docs/model.md, section 5.2,
     the driving slope is positive downhill along the flow); ``phi1, phi2`` the
     composition laid at ``r``; ``f = R1/R``; ``u = r_w^2 - r^2``.
     ``w`` the rise rate, ``flux = Q_1 + Q_2 = pi w (r_w^2 - r_s^2)``.

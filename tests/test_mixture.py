@@ -107,7 +107,7 @@ def test_rates_never_negative_on_a_bare_floor():
 
 
 def test_percolation_screens_species_2():
-    """R_2 -> R_2 exp(-lambda R_1/R): the minus sign of MODEL.md."""
+    """R_2 -> R_2 exp(-lambda R_1/R): the minus sign (docs/model.md, section 2.6)."""
     mix = presets.case_c(lam=3.0)
     theta, phi1 = np.radians(40.0), 0.3
     G_screened = mix.exchange(theta, phi1, 1.0, 1.0)

@@ -66,7 +66,7 @@ def test_steady_state_is_reached(name):
 @pytest.mark.parametrize("options", [dict(small_angle=True), dict(surface_layer=0.1),
                                      dict(surface_layer=3.0)])
 def test_steady_state_does_not_depend_on_angle_option_or_surface_layer(options):
-    """MODEL.md: steady profiles do not depend on arctan vs small angle; nor on the layer."""
+    """docs/model.md, section 4: steady profiles do not depend on arctan vs small angle; nor on the layer."""
     flux_err, phi_err = steady_errors(presets.case_c(), 200, **options)
     assert flux_err < 0.01
     assert phi_err < 0.01

@@ -1,4 +1,4 @@
-"""Steady filling of a cylindrical silo (MODEL.md, cylindrical paragraph) against exact results."""
+"""Steady filling of a cylindrical silo (docs/model.md, section 5.2) against exact results."""
 
 import math
 
@@ -110,7 +110,7 @@ def _leading_order_phi1(mix, f, wr=0.0):
 
     theta = theta_1(phi_2) f + theta_2(phi_1) (1 - f),  x_1 = gamma/2 (theta - theta_11) + x_0,
     x_2 = x_1 - Delta x_12,  phi_1 (x_1 f + x_2 (1 - f)) = f (x_1 + gamma psi_12 (1 - f)).
-    With ``wr = w/R`` > 0, MODEL.md's general closure: theta has - w/(gamma R), and w/R
+    With ``wr = w/R`` > 0, the general closure (docs/model.md, section 5.1): theta has - w/(gamma R), and w/R
     adds to both the numerator's x_1 and the denominator.
     """
     t11, t22, t12, t21 = mix.angles
@@ -175,7 +175,7 @@ def test_exact_tends_to_leading_order_as_the_silo_widens():
 
 @pytest.mark.parametrize("build", [presets.case_b, presets.case_c])
 def test_exact_profile_against_an_independent_integration(build):
-    """As the leading-order test, with the w/R = 2 v r/(r_w^2 - r^2) terms of MODEL.md's
+    """As the leading-order test, with the w/R = 2 v r/(r_w^2 - r^2) terms of docs/model.md's
     general closure, up to r = 97 d (x_1 is cut at zero within ~1.4 d of the wall)."""
     mix = build()
     rs = 2.0

@@ -119,23 +119,33 @@ def test_results_are_written_before_the_run_is_marked_complete(tmp_path, small, 
 
 
 # ------------------------------------------------------------ faults
+def _enospc(real, path, data, *args, **kwargs):
+    """Run the real verified write, with an OSError(ENOSPC) from the 'disk' where it falls."""
+    import errno
+    real_write = os.write
+
+    def write(fd, buf):
+        if str(path).endswith("deposit_00003.vti"):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_write(fd, buf)
+    os.write = write
+    try:
+        return real(path, data, *args, **kwargs)
+    finally:
+        os.write = real_write
+
+
 def test_a_failing_frame_write_keeps_the_last_good_files(tmp_path, small, monkeypatch, capsys):
     import errno
 
     from fipy_granular.io import vtk
     out = tmp_path / "out"
-    real = vtk.VTKSeries.write
-    calls = {"n": 0}
-
-    def full_disk(self, silo):
-        calls["n"] += 1
-        if calls["n"] == 4:
-            raise job.WriteError("write deposit_00003.vti: no space left on device (ENOSPC); "
-                                 "the last good frame, checkpoint and .pvd are kept")
-        return real(self, silo)
-    monkeypatch.setattr(vtk.VTKSeries, "write", full_disk)
+    real = vtk.atomic_write_bytes
+    # the disk fills up at the fourth frame: the real verified write meets ENOSPC
+    monkeypatch.setattr(vtk, "atomic_write_bytes",
+                        lambda path, data, *a, **k: _enospc(real, path, data, *a, **k))
     assert main(["run", str(small), "-o", str(out), "--quiet"]) == 1
-    assert "ENOSPC" in one_line_error(capsys) and errno.ENOSPC
+    assert "ENOSPC" in one_line_error(capsys)
     assert [name for _, name in read_pvd(out / "deposit.pvd")] == \
         [f"deposit_{k:05d}.vti" for k in range(3)]
     state, meta = load_checkpoint(out / "checkpoint.npz")
