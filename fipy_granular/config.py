@@ -258,36 +258,57 @@ def load(path):
 
 
 # ------------------------------------------------------------------ resolving
+def schema_of(raw):
+    """The kind of model a config describes and its schema: the geometry section it holds.
+
+    ``[silo]`` (the 2-D cell, also when no geometry section is given),
+    ``[cylinder]`` or ``[drum]``; giving two of them is an error.
+    """
+    given = [k for k in SCHEMAS if k in raw] if isinstance(raw, dict) else []
+    if len(given) > 1:
+        raise ConfigError(f"[{given[1]}]: a config describes one geometry; it has "
+                          f"{' and '.join(f'[{k}]' for k in given)}")
+    kind = given[0] if given else "silo"
+    return kind, SCHEMAS[kind]
+
+
 def resolve(raw=None, base_dir=None):
     """Every key filled and checked; raises :class:`ConfigError` naming the bad key.
 
     ``base_dir`` is the folder a path ``silo.geometry`` is taken relative to
     (:func:`load` passes the config file's folder; default the current
     directory).  Sizes, the time-step count and the memory are estimated and
-    capped before any array is allocated (:func:`estimate`).
+    capped before any array is allocated (:func:`estimate`).  The geometry
+    section (``[silo]``, ``[cylinder]`` or ``[drum]``) says which model is
+    run (:func:`schema_of`).
     """
     raw = {} if raw is None else raw
     if not isinstance(raw, dict):
         raise ConfigError(f"config = {quote(raw)}: must be a table of sections")
-    out = {}
+    kind, schema = schema_of(raw)
+    known = set(schema) | set(SCHEMAS)
     for section in raw:
-        if section not in SCHEMA:
-            raise ConfigError(f"[{_name(section)}]: unknown section{_suggest(section, SCHEMA)}; "
-                              f"known: {', '.join(SCHEMA)}")
+        if section not in schema:
+            if section in known:
+                raise ConfigError(f"[{_name(section)}]: not a section of a {kind} config "
+                                  f"(known: {', '.join(schema)})")
+            raise ConfigError(f"[{_name(section)}]: unknown section{_suggest(section, known)}; "
+                              f"known: {', '.join(schema)}")
         if not isinstance(raw[section], dict):
             raise ConfigError(f"[{section}] = {quote(raw[section])}: must be a table of keys")
-    for section, keys in SCHEMA.items():
+    out = {}
+    for section, keys in schema.items():
         given = raw.get(section, {})
         for key in given:
             if key not in keys:
                 raise ConfigError(f"{section}.{_name(key)}: unknown key{_suggest(key, keys)}")
         out[section] = {}
-        for key, (kind, default, _) in keys.items():
+        for key, (kind_, default, _) in keys.items():
             value = given.get(key, default)
             out[section][key] = None if value is None else _check_type(f"{section}.{key}",
-                                                                       value, kind)
+                                                                       value, kind_)
     _resolve_mixture(out)
-    _resolve_silo(out, base_dir)
+    RESOLVERS[kind](out, base_dir)
     return out
 
 
@@ -683,7 +704,8 @@ def _toml_value(v):
 def to_toml(cfg, comments=True):
     """A resolved config as TOML text (units as comments)."""
     lines = []
-    for section, keys in SCHEMA.items():
+    _, schema = schema_of(cfg)
+    for section, keys in schema.items():
         lines.append(f"[{section}]")
         for key, (_, _, help_text) in keys.items():
             value = cfg[section].get(key)
@@ -703,11 +725,20 @@ def config_hash(cfg):
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def example_toml():
-    """An annotated example config (the built-in default, every key shown)."""
-    cfg = resolve({})
+def example_toml(kind="silo"):
+    """An annotated example config of a kind of model (its default, every key shown)."""
+    if kind not in SCHEMAS:
+        raise ConfigError(f"kind = {quote(kind)}: one of {', '.join(SCHEMAS)}")
+    cfg = resolve({} if kind == "silo" else {kind: {}})
     head = ("# fipy_granular run configuration (TOML).\n"
             "# Lengths in grain sizes d = v/gamma, times in 1/gamma, rates in units of gamma,\n"
             "# influxes in v d.  Keys left out take the defaults shown here; the [mixture]\n"
             "# keys default to the preset's values.  `fipy-granular presets` lists presets.\n\n")
     return head + to_toml(cfg)
+
+
+#: the schema of each kind of model, by its geometry section
+SCHEMAS = {"silo": SCHEMA}
+
+#: the resolver of each kind: fills the defaults that depend on other keys, checks sizes
+RESOLVERS = {"silo": _resolve_silo}

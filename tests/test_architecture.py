@@ -52,3 +52,20 @@ def test_the_controller_knows_no_model():
     """The one owner of time drives any model: it imports none of them, nor any writer."""
     names = imports(PKG / "controller.py")
     assert not any(n.startswith(".") for n in names), names
+
+
+def test_every_reference_to_the_model_document_exists():
+    """The repository stands alone: docs/model.md exists, and every 'docs/model.md, section
+    N.M' cited in the sources, tests and README names a heading it has; no file cites a
+    MODEL.md that a user of the clone does not have."""
+    import re
+    root = PKG.parent
+    doc = (root / "docs" / "model.md").read_text()
+    headings = set(re.findall(r"^#+ (\d+(?:\.\d+)*)[. ]", doc, flags=re.M))
+    files = [root / "README.md", *PKG.rglob("*.py"), *(root / "tests").glob("*.py"),
+             *(root / "examples").glob("*.py")]
+    for path in files:
+        text = path.read_text()
+        assert "MODEL.md" not in text.replace("docs/model.md", ""), path
+        for cited in re.findall(r"docs/model\.md,? sections? (\d+(?:\.\d+)*)", text):
+            assert cited in headings, (path, cited)
