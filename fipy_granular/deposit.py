@@ -7,7 +7,7 @@ static phase just below the interface, whose composition is the ``phi`` the
 exchange sees (section "Theoretical formalism").
 
 - Accretion (net capture): the laid material has the composition
-  ``-Gamma_a / (dh/dt)`` (MODEL.md), cut into [0, 1] (a species being set
+  ``-Gamma_a / (dh/dt)`` (docs/model.md, section 2.5), cut into [0, 1] (a species being set
   rolling while the other is captured lays down the captured one only); it
   joins the surface layer, and what exceeds the layer's thickness passes
   into the stack at the layer's composition.

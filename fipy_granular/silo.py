@@ -1,6 +1,6 @@
 """Time-dependent filling of a 2-D silo: the loop that owns time.
 
-Each step (explicit, MODEL.md numerical facts):
+Each step (explicit; docs/model.md, section 6):
 
 1. the surface flow turns (h, R_1, R_2) and the surface composition phi into
    exchange rates ``Gamma_a`` (:mod:`fipy_granular.surface.kernel`);

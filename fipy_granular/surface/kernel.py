@@ -14,7 +14,7 @@ compiled loop and by the FiPy formulation in :mod:`.fipy_flow`:
   with ``e = exp(-lambda R_1/R)``.  The slope that drives a cell is the
   downhill tangent ``max(s_left, -s_right, 0)`` (the Rouy-Tourin upwinding
   of ``dh/dt = -gamma (theta - theta_r) R``, an advection of h uphill at
-  speed ``gamma R``; MODEL.md, numerical facts).  Wall and pour point see a
+  speed ``gamma R``; docs/model.md, section 6.4).  Wall and pour point see a
   zero slope beyond the domain.  ``theta = arctan`` of it, or the tangent
   itself in the small-angle option.
 """
@@ -127,7 +127,7 @@ def stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt, fastest=0.0):
 
     ``rate dt <= gamma_dt`` with rate the larger of gamma and the fastest
     diagonal exchange rate ``fastest`` (from :func:`exchange_rates`); the
-    exchange moves the surface uphill at speed ``gamma R`` (MODEL.md), so
+    exchange moves the surface uphill at speed ``gamma R`` (docs/model.md, section 6.4), so
     ``gamma max(R) dt / dx <= cfl`` as well.
     """
     rmax = 0.0
