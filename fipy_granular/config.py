@@ -285,6 +285,18 @@ def resolve(raw=None, base_dir=None):
     raw = {} if raw is None else raw
     if not isinstance(raw, dict):
         raise ConfigError(f"config = {quote(raw)}: must be a table of sections")
+    from . import units
+    raw, record = units.to_grain_units(raw)  # quantities ("30 cm") -> grain units
+    try:
+        out = _resolve_grain_units(raw, base_dir)
+    except ConfigError as exc:
+        raise ConfigError(units.describe_error(record, str(exc))) from None
+    if units.has_units(record):
+        out["units"] = units.units_section(record)
+    return out
+
+
+def _resolve_grain_units(raw, base_dir):
     kind, schema = schema_of(raw)
     known = set(schema) | set(SCHEMAS)
     for section in raw:
@@ -702,8 +714,20 @@ def _toml_value(v):
 
 
 def to_toml(cfg, comments=True):
-    """A resolved config as TOML text (units as comments)."""
+    """A resolved config as TOML text (units as comments).
+
+    A config that used physical units keeps its ``[units]`` table (the exact
+    scales), its values in grain units, and, in comments, the same values in
+    SI units: both forms, and reading it back gives the same run.
+    """
+    from . import units
     lines = []
+    physical = {}
+    if "units" in cfg:
+        record = units.record_of(cfg)
+        physical = units.physical_values(record, cfg)
+        if comments:
+            lines += units.annotate(record) + [""]
     _, schema = schema_of(cfg)
     for section, keys in schema.items():
         lines.append(f"[{section}]")
@@ -713,9 +737,14 @@ def to_toml(cfg, comments=True):
                 if comments:
                     lines.append(f"# {key} =   # {help_text}")
                 continue
-            tail = f"  # {help_text}" if comments else ""
+            phys = physical.get(f"{section}.{key}")
+            lab = f" (= {phys['value']:.6g} {phys['unit']})" if phys else ""
+            tail = f"  # {help_text}{lab}" if comments else ""
             lines.append(f"{key} = {_toml_value(value)}{tail}")
         lines.append("")
+    if "units" in cfg:
+        lines.append("[units]  # the physical scales (SI), exactly")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in cfg["units"].items()] + [""]
     return "\n".join(lines)
 
 

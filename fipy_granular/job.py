@@ -313,6 +313,11 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
     result = kind.metrics(silo, frame_means, config_hash(cfg))
     result["elapsed_s"] = elapsed0 + progress.elapsed
     result.setdefault("units", {})["elapsed_s"] = "s: wall time of the job, writing included"
+    if "units" in cfg:  # the config used physical units: the same numbers in lab units too
+        from . import units
+        record = units.record_of(cfg)
+        result["physical"] = units.physical_metrics(record, result)
+        result["config_physical"] = units.physical_values(record, cfg)
     if cfg["run"]["vtk"]:
         _draw(silo, out, kind.final_outputs(silo))
     if cfg["run"]["pictures"]:
@@ -416,6 +421,22 @@ def summarise(directory):
                             is not None else ""))
         except (ValueError, KeyError, TypeError) as exc:
             lines.append(f"  metrics.json: unreadable ({type(exc).__name__})")
+    if "units" in cfg:
+        from . import units
+        record = units.record_of(cfg)
+        lines.append("  in physical units: " + ", ".join(
+            f"{k} = {v['value']:.4g} {v['unit']}"
+            for k, v in units.physical_values(record, cfg).items()))
+        if (out / "metrics.json").is_file():
+            try:
+                phys = json.loads((out / "metrics.json").read_text()[:2**20]).get("physical", {})
+                keep = [k for k in phys if k.startswith(("layers.wavelength", "segregation_front",
+                                                         "rise_rate", "t"))]
+                lines.append("  results in physical units: " + ", ".join(
+                    f"{k} = {phys[k]['value']:.4g} {phys[k]['unit']}" for k in keep
+                    if isinstance(phys[k], dict) and phys[k].get("value") is not None))
+            except (ValueError, KeyError, TypeError):
+                pass
     return lines
 
 

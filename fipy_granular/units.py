@@ -1,0 +1,751 @@
+"""Physical units in run configurations: quantity strings to grain units and back.
+
+The model has one length, the grain size ``d = v / gamma`` (eq. gamma), and one
+time, ``1 / gamma`` (docs/model.md, section 3.2).  A config may give every
+dimensional key as a quantity string (``"30 cm"``, ``"2 cm^2/s"``, ``"15 g/s"``,
+``"2 rpm"``); :func:`to_grain_units` turns such a *raw* config (the dict read
+from TOML, before :func:`fipy_granular.config.resolve`) into today's plain
+numbers and returns a *record* of the physical scales, from which
+:func:`physical_values`, :func:`to_physical` and :func:`annotate` give the
+physical values back.
+
+The scales come from a ``[units]`` section::
+
+    [units]
+    grain_size = "0.8 mm"        # d, required once any dimensional quantity is used
+    rolling_speed = "0.1 m/s"    # v; or collision_rate = "120 1/s" (gamma); at most one
+    bulk_density = "1500 kg/m^3" # only for mass flows
+    gap = "5 mm"                 # the cell's thickness, only for 2-D mass flows
+    gravity = "9.81 m/s^2"       # g of the default v = sqrt(g d)
+
+Without ``rolling_speed`` or ``collision_rate`` the rolling speed is taken as
+``v = sqrt(g d)``, the speed gravity gives at the grain's scale (a free fall
+through d/2): this is the package's assumption, not the paper's (the paper
+only gives ``gamma ~ v / d``, eq. gamma, and quotes ``gamma ~ 25 1/s``).  Then
+``gamma = v / d = sqrt(g / d)``: 111 1/s at d = 0.8 mm, 57 1/s at 3 mm; the
+paper's 25 1/s at 0.8 mm needs ``rolling_speed = "2 cm/s"``.
+
+Conversions (grain units on the right; ``KEYS`` lists every key):
+
+=========================  ===========================  ===========================
+kind                       keys                         grain units
+=========================  ===========================  ===========================
+length                     silo.length, silo.height,    ``l / d``
+                           silo.surface_layer,
+                           run.rise, cylinder.radius,
+                           cylinder.spout_radius,
+                           cylinder.height,
+                           cylinder.surface_layer,
+                           drum.radius,
+                           drum.surface_layer,
+                           drum.store
+time                       run.duration                 ``t gamma``
+2-D flow rate              feed.J1, feed.J2             ``q / (v d)``; a mass flow
+                                                        first ``q = mdot / (rho gap)``
+volume flow                feed.Q1, feed.Q2             ``Q / (v d^2)``; a mass flow
+                                                        first ``Q = mdot / rho``
+rate                       mixture.x0, mixture.dx12     ``x / gamma``
+angular speed              drum.omega                   ``omega [rad/s] / gamma``
+angle                      mixture.theta11 ... theta21, degrees (no scale needed)
+                           silo.heap_angle,
+                           cylinder.heap_angle,
+                           drum.angle, drum.slide_angle
+wall time                  run.checkpoint_seconds       seconds (no scale needed)
+=========================  ===========================  ===========================
+
+Plain numbers always pass unchanged: they are in grain units, with or
+without ``[units]``.  With ``[units]`` the converted config is in grain units,
+so ``mixture.gamma`` and ``mixture.v`` must be left out (or be 1); the record
+carries the physical d, v and gamma.  A converted value within 4 ulps of a
+15-digit decimal is replaced by that decimal, so that ``"30 cm"`` at
+``d = 0.8 mm`` gives exactly 375 (not 374.99999999999994) and a config given
+in grain units and the same config given in physical units resolve to the
+same numbers (the same run, bit for bit).
+
+Errors are :class:`~fipy_granular.errors.ConfigError`, one line naming the key
+and its value (quoted by :func:`~fipy_granular.errors.quote`).
+"""
+
+import difflib
+import functools
+import math
+import re
+
+from .errors import ConfigError, ParameterError, quote
+
+__all__ = ["KEYS", "UNITS_KEYS", "DISPLAY_UNITS", "DEFAULT_GRAVITY", "registry",
+           "parse_quantity", "to_grain_units", "has_units", "physical_values", "to_physical",
+           "to_unit", "physical_metrics", "length_unit", "annotate", "units_section",
+           "record_of", "describe_error"]
+
+#: m/s^2: g of the default rolling speed v = sqrt(g d)
+DEFAULT_GRAVITY = 9.81
+
+#: dimensional config keys -> kind (see the module's table)
+KEYS = {
+    "silo.length": "length", "silo.height": "length", "silo.surface_layer": "length",
+    "run.rise": "length",
+    "cylinder.radius": "length", "cylinder.spout_radius": "length",
+    "cylinder.height": "length", "cylinder.surface_layer": "length",
+    "drum.radius": "length", "drum.surface_layer": "length", "drum.store": "length",
+    "run.duration": "time",
+    "feed.J1": "flow2d", "feed.J2": "flow2d",
+    "feed.Q1": "flow3d", "feed.Q2": "flow3d",
+    "mixture.x0": "rate", "mixture.dx12": "rate",
+    "drum.omega": "angular_speed",
+    "mixture.theta11": "angle", "mixture.theta22": "angle", "mixture.theta12": "angle",
+    "mixture.theta21": "angle", "silo.heap_angle": "angle", "cylinder.heap_angle": "angle",
+    "drum.angle": "angle", "drum.slide_angle": "angle",
+    "run.checkpoint_seconds": "wall_time",
+}
+
+#: keys of the [units] section -> (kind, what the message says it needs)
+UNITS_KEYS = {
+    "grain_size": ("length", "a length (the grain size d)"),
+    "rolling_speed": ("speed", "a speed (length per time)"),
+    "collision_rate": ("rate", "a rate (1/time)"),
+    "bulk_density": ("density", "a density (mass per volume)"),
+    "gap": ("length", "a length (the cell's thickness)"),
+    "gravity": ("acceleration", "an acceleration (length per time^2)"),
+}
+
+# kind -> (SI unit, what a message says it needs)
+_KINDS = {
+    "length": ("m", "a length"),
+    "time": ("s", "a time"),
+    "speed": ("m/s", "a speed (length per time)"),
+    "area": ("m^2", "an area"),
+    "volume": ("m^3", "a volume"),
+    "flow2d": ("m^2/s", "area per time (2-D flow rate) or mass per time"),
+    "flow3d": ("m^3/s", "volume per time or mass per time"),
+    "rate": ("1/s", "a rate (1/time)"),
+    "angular_speed": ("rad/s", "an angular speed (rpm, rev/s, rad/s, deg/s)"),
+    "angle": ("deg", "an angle (deg or rad)"),
+    "wall_time": ("s", "a time (wall-clock seconds)"),
+    "density": ("kg/m^3", "a density"),
+    "acceleration": ("m/s^2", "an acceleration"),
+    "mass_flow": ("kg/s", "mass per time"),
+}
+
+#: kind -> unit of :func:`to_physical` (metrics and pictures)
+DISPLAY_UNITS = {
+    "length": "mm", "time": "s", "speed": "mm/s", "area": "mm^2", "volume": "mm^3",
+    "flow2d": "mm^2/s", "flow3d": "mm^3/s", "rate": "1/s", "angular_speed": "rad/s",
+    "angle": "deg", "wall_time": "s",
+}
+
+# kind -> grain unit label, and the power of (d, gamma) of one grain unit in SI
+_GRAIN = {
+    "length": ("d", 1, 0), "time": ("1/gamma", 0, -1), "speed": ("d gamma", 1, 1),
+    "area": ("d^2", 2, 0), "volume": ("d^3", 3, 0), "flow2d": ("v d", 2, 1),
+    "flow3d": ("v d^2", 3, 1), "rate": ("gamma", 0, 1), "angular_speed": ("gamma", 0, 1),
+    "angle": ("deg", 0, 0), "wall_time": ("s", 0, 0),
+}
+
+# kind -> what a plain number of a config key means
+_PLAIN_UNITS = {
+    "length": "grain sizes", "time": "1/gamma", "flow2d": "v d", "flow3d": "v d^2",
+    "rate": "units of gamma", "angular_speed": "units of gamma", "angle": "degrees",
+    "wall_time": "seconds",
+}
+
+#: metric names (analysis.run_metrics, fipy_granular.job) -> kind
+METRIC_KINDS = {
+    "t": "time", "grain_size": "length",
+    "rise_rate.measured": "speed", "rise_rate.expected": "speed",
+    "segregation_front.y": "length", "segregation_front.position": "length",
+    "segregation_front.width": "length",
+    "layers.x": "length", "layers.y_from": "length", "layers.y_to": "length",
+    "layers.wavelength": "length",
+}
+for _sp in ("species1", "species2"):
+    for _k in ("poured", "rolling", "deposited"):
+        METRIC_KINDS[f"mass_balance.{_sp}.{_k}"] = "area"
+
+_ANGLE_UNITS = {"radian", "degree", "arcminute", "arcsecond", "turn", "grade"}
+_MAX_TEXT = 100           # characters of a quantity string
+_NUMBER = re.compile(r"\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d{1,4})?)(.*)\Z", re.S)
+_TOKEN = re.compile(r"\s*(?:(\*\*|\^)|([*/()])|([A-Za-z_\u00b5\u03bc\u00b0]+)|(\d+(?:\.\d+)?)"
+                    r"|([-+])|([\u00b2\u00b3\u00b9\u2070\u2074-\u2079\u207b]+))")
+_PLAIN = re.compile(r"[A-Za-z0-9_.-]{1,40}")
+_REGISTRY = None
+
+
+def registry():
+    """The package's pint ``UnitRegistry`` (one per process: creating one takes 0.2 s)."""
+    global _REGISTRY
+    if _REGISTRY is None:
+        import pint
+        reg = pint.UnitRegistry()
+        reg.define("rev = revolution")
+        _REGISTRY = reg
+    return _REGISTRY
+
+
+# ------------------------------------------------------------------ parsing
+def _check_unit_text(text, where):
+    """Refuse a unit expression pint would parse unsafely or that is not plain units.
+
+    Allowed: unit names joined by ``*``, ``/``, spaces and parentheses (3 deep),
+    integer or decimal exponents of at most two digits after ``^`` or ``**``
+    (``s^-1``), superscripts (``mm²``) and a leading ``1`` of ``1/s``.  This
+    keeps exponent towers (``9^99^99``) and numbers hidden in the unit out of
+    pint's evaluator.
+    """
+    pos, kinds, depth = 0, [], 0
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if m is None or m.end() == pos:
+            if text[pos:].strip() == "":
+                break
+            raise ConfigError(f"{where}: not a quantity (a number and a unit, e.g. '30 cm')")
+        pos = m.end()
+        kind = ("pow", "op", "name", "num", "sign", "sup")[m.lastindex - 1]
+        tok = m.group(m.lastindex)
+        kinds.append((kind, tok))
+    for i, (kind, tok) in enumerate(kinds):
+        prev = kinds[i - 1] if i else (None, None)
+        nxt = kinds[i + 1] if i + 1 < len(kinds) else (None, None)
+        if tok == "(":
+            depth += 1
+            if depth > 3:
+                raise ConfigError(f"{where}: not a quantity (parentheses too deep)")
+        elif tok == ")":
+            depth -= 1
+        if depth < 0:
+            raise ConfigError(f"{where}: not a quantity (unbalanced parentheses)")
+        exponent_place = prev[0] == "pow" or (prev[0] == "sign" and i >= 2
+                                              and kinds[i - 2][0] == "pow")
+        if kind == "num":
+            if exponent_place:
+                if len(tok.split(".")[0]) > 2 or nxt[0] == "pow":
+                    raise ConfigError(f"{where}: not a quantity (exponent {quote(tok)} too "
+                                      "large or repeated)")
+            elif not (tok == "1" and prev[0] in (None, "op") and prev[1] != ")"
+                      and nxt[1] == "/"):
+                raise ConfigError(f"{where}: not a quantity (one number, then the unit)")
+        elif kind == "sign" and not (prev[0] == "pow" and nxt[0] == "num"):
+            raise ConfigError(f"{where}: not a quantity (one number, then the unit)")
+        elif tok in ("*", "/") and not (nxt[0] == "name" or nxt[1] in ("1", "(")):
+            raise ConfigError(f"{where}: not a quantity ({tok!r} must be followed by a unit)")
+        elif kind == "pow" and nxt[0] not in ("num", "sign"):
+            raise ConfigError(f"{where}: not a quantity (an exponent must be a number)")
+        elif kind == "sup" and prev[0] != "name" and prev[1] != ")":
+            raise ConfigError(f"{where}: not a quantity (misplaced exponent)")
+    if depth != 0:
+        raise ConfigError(f"{where}: not a quantity (unbalanced parentheses)")
+
+
+def parse_quantity(text, where="value"):
+    """A pint ``Quantity`` from a string such as ``"30 cm"`` or ``"120 1/s"``.
+
+    ``where`` names the key in the messages (``"silo.length = '30 cm'"`` is
+    built from it).  A string that is not one finite number followed by a
+    unit expression, or that names an unknown unit, is a one-line
+    :class:`ConfigError`; a number alone gives a dimensionless quantity.
+    """
+    head = f"{where} = {quote(text)}"
+    if not isinstance(text, str):
+        raise ConfigError(f"{head}: must be a quantity string such as '30 cm'")
+    if len(text) > _MAX_TEXT:
+        raise ConfigError(f"{head}: too long for a quantity (at most {_MAX_TEXT} characters)")
+    m = _NUMBER.match(text)
+    if m is None:
+        raise ConfigError(f"{head}: not a quantity (a number and a unit, e.g. '30 cm')")
+    magnitude = float(m.group(1))
+    if not math.isfinite(magnitude):
+        raise ConfigError(f"{head}: must be finite")
+    unit_text = m.group(2).replace("\u03bc", "\u00b5").replace("\u00b7", "*").strip()
+    if unit_text.startswith("/"):       # "120/s" is 120 1/s
+        unit_text = "1" + unit_text
+    reg = registry()
+    if not unit_text:
+        return reg.Quantity(magnitude, "")
+    _check_unit_text(unit_text, head)
+    import pint
+    try:
+        unit = reg.parse_expression(unit_text)
+        q = magnitude * unit
+    except pint.UndefinedUnitError as exc:
+        names = getattr(exc, "unit_names", None) or ()
+        name = names[0] if isinstance(names, (list, tuple)) and names else names
+        raise ConfigError(f"{head}: unknown unit {quote(str(name))}") from None
+    except Exception as exc:  # untrusted text: whatever pint's parser raises is a bad value
+        raise ConfigError(f"{head}: not a quantity (a number and a unit, e.g. '30 cm'; "
+                          f"pint: {type(exc).__name__})") from None
+    if not isinstance(q, reg.Quantity):
+        raise ConfigError(f"{head}: not a quantity (a number and a unit, e.g. '30 cm')")
+    return q
+
+
+def _snap(x):
+    """``x``, or the 15-digit decimal within 4 ulps of it (the round-off of unit factors).
+
+    ``0.3 / 0.0008 = 374.99999999999994`` becomes 375; a value that is no
+    short decimal (``10 s`` times ``gamma = sqrt(g / d)``) is kept to the last bit.
+    """
+    y = float(f"{x:.15g}")
+    return y if abs(y - x) <= 4.0 * math.ulp(x) else x
+
+
+@functools.lru_cache(maxsize=None)
+def _dimensionality(unit):
+    return registry().parse_expression(unit).dimensionality
+
+
+def _base_has_angle(q):
+    return "radian" in q.to_base_units()._units
+
+
+def _magnitude(q, kind, head, plain_unit=None):
+    """The magnitude of ``q`` in the SI unit of ``kind``, or a ConfigError naming ``head``.
+
+    ``plain_unit``: the unit of a plain number for this key, named when the
+    string has no unit.
+    """
+    unit, needs = _KINDS[kind]
+    units = dict(q._units)
+    if kind == "angle":
+        ok = (len(units) == 1 and next(iter(units)) in _ANGLE_UNITS
+              and next(iter(units.values())) == 1)
+    else:
+        ok = q.dimensionality == _dimensionality(unit)
+        if kind == "angular_speed":
+            if any(name.endswith("hertz") for name in units):
+                raise ConfigError(f"{head}: Hz is ambiguous for a rotation; give rpm, rev/s "
+                                  "or rad/s")
+        elif ok and _base_has_angle(q):
+            ok = False
+    if not ok:
+        if q.unitless and not units:
+            plain = f" (a plain number, unquoted, is in {plain_unit})" if plain_unit else ""
+            raise ConfigError(f"{head}: needs {needs}, with its unit{plain}")
+        raise ConfigError(f"{head}: needs {needs}")
+    if kind == "angular_speed":
+        value = q.to_base_units().magnitude  # rad/s: radian is dimensionless, 1/s = rad/s
+    else:
+        value = q.to(unit).magnitude
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{head}: must be finite")
+    return _snap(value)
+
+
+# ------------------------------------------------------------------ raw config -> grain units
+def _units_section(raw):
+    """The checked physical scales of ``raw["units"]`` (SI floats), or None without it."""
+    section = raw.get("units")
+    if section is None:
+        return None, {}
+    if not isinstance(section, dict):
+        raise ConfigError(f"[units] = {quote(section)}: must be a table of keys")
+    for key in section:
+        if key not in UNITS_KEYS:
+            close = (difflib.get_close_matches(key, list(UNITS_KEYS), n=1, cutoff=0.5)
+                     if isinstance(key, str) and len(key) <= 100 else [])
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            shown = key if isinstance(key, str) and _PLAIN.fullmatch(key) else quote(key)
+            raise ConfigError(f"units.{shown}: unknown key{hint}; known: "
+                              f"{', '.join(UNITS_KEYS)}")
+    si = {}
+    for key, (kind, needs) in UNITS_KEYS.items():
+        if key not in section:
+            continue
+        value = section[key]
+        head = f"units.{key} = {quote(value)}"
+        if not isinstance(value, str):
+            raise ConfigError(f"{head}: needs {needs} with its unit, e.g. "
+                              f"{_EXAMPLES[key]!r}")
+        q = parse_quantity(value, f"units.{key}")
+        v = _magnitude(q, kind, head)
+        if not v > 0:
+            raise ConfigError(f"{head}: must be > 0")
+        si[key] = v
+    if "grain_size" not in si:
+        raise ConfigError("units.grain_size: missing ([units] needs the grain size d, e.g. "
+                          "grain_size = \"0.8 mm\")")
+    if "rolling_speed" in si and "collision_rate" in si:
+        raise ConfigError(f"units.collision_rate = {quote(section['collision_rate'])}: give "
+                          "units.rolling_speed or units.collision_rate, not both "
+                          "(gamma = v / d)")
+    d = si["grain_size"]
+    g = si.get("gravity", DEFAULT_GRAVITY)
+    if "rolling_speed" in si:
+        v, source = si["rolling_speed"], "rolling_speed"
+        gamma = v / d
+    elif "collision_rate" in si:
+        gamma, source = si["collision_rate"], "collision_rate"
+        v = gamma * d
+    else:
+        v, source = math.sqrt(g * d), "gravity"
+        gamma = v / d
+    if not (math.isfinite(v) and math.isfinite(gamma) and v > 0 and gamma > 0):
+        raise ConfigError(f"units.grain_size = {quote(section['grain_size'])}: gives "
+                          f"v = {v:.3g} m/s, gamma = {gamma:.3g} 1/s (must be finite, > 0)")
+    scales = dict(grain_size=d, rolling_speed=v, collision_rate=gamma, speed_from=source,
+                  gravity=g if source == "gravity" else si.get("gravity"),
+                  bulk_density=si.get("bulk_density"), gap=si.get("gap"))
+    return scales, {k: section[k] for k in section}
+
+
+_EXAMPLES = dict(grain_size="0.8 mm", rolling_speed="0.1 m/s", collision_rate="120 1/s",
+                 bulk_density="1500 kg/m^3", gap="5 mm", gravity="9.81 m/s^2")
+
+
+def _to_grain(q, kind, key, text, scales):
+    """The grain-unit number of quantity ``q`` given for ``key`` (``scales``: SI or None)."""
+    head = f"{key} = {quote(text)}"
+    plain = _PLAIN_UNITS[kind]
+    if kind in ("angle", "wall_time"):
+        return _magnitude(q, kind, head, plain)
+    is_mass = (kind in ("flow2d", "flow3d")
+               and q.dimensionality == _dimensionality(_KINDS["mass_flow"][0]))
+    if not is_mass:
+        value = _magnitude(q, kind, head, plain)   # dimensions first: the clearer error
+    else:
+        value = _magnitude(q, "mass_flow", head)
+    if scales is None:
+        raise ConfigError(f"{head}: a quantity needs units.grain_size (add [units] with "
+                          "grain_size = \"0.8 mm\", or give a plain number in grain units)")
+    d, v, gamma = scales["grain_size"], scales["rolling_speed"], scales["collision_rate"]
+    if is_mass:
+        rho, gap = scales["bulk_density"], scales["gap"]
+        if rho is None or (kind == "flow2d" and gap is None):
+            need = "units.bulk_density and units.gap (the cell's thickness)" \
+                if kind == "flow2d" else "units.bulk_density"
+            raise ConfigError(f"{head}: a mass flow needs {need}")
+        value = value / rho / gap if kind == "flow2d" else value / rho
+    if kind == "length":
+        out = value / d
+    elif kind == "time":
+        out = value * gamma
+    elif kind == "flow2d":
+        out = value / (v * d)
+    elif kind == "flow3d":
+        out = value / (v * d * d)
+    else:  # rate, angular_speed
+        out = value / gamma
+    if not math.isfinite(out):
+        raise ConfigError(f"{head}: out of range in grain units ({out!r})")
+    return _snap(out)
+
+
+def to_grain_units(raw):
+    """A raw config with every quantity string converted to grain units, and the record.
+
+    Parameters
+    ----------
+    raw : dict
+        The config as read from TOML (sections of keys), before
+        :func:`fipy_granular.config.resolve`.  Not modified.
+
+    Returns
+    -------
+    raw_in_grain_units : dict
+        A copy of ``raw`` without the ``[units]`` section, each quantity of
+        :data:`KEYS` replaced by its number in grain units (lengths in
+        ``d``, times in ``1/gamma``, 2-D flows in ``v d`` (eq. dot_R: ``J_a
+        = v R_a``), volume flows in ``v d^2``, rates and angular speeds in
+        units of ``gamma``, angles in degrees); plain numbers unchanged.
+        Anything else (a non-table section, a bad type) is left for
+        ``resolve`` to report.
+    record : dict
+        JSON-ready: ``grain_size`` (m), ``rolling_speed`` (m/s),
+        ``collision_rate`` (1/s) (all None without ``[units]``),
+        ``speed_from`` (``"gravity"``: v = sqrt(g d), ``"rolling_speed"``
+        or ``"collision_rate"``), ``gravity`` (m/s^2 or None),
+        ``bulk_density`` (kg/m^3 or None), ``gap`` (m or None), ``units``
+        (the ``[units]`` strings as given) and ``given`` (key -> the
+        quantity string, for every key converted).
+
+    Raises
+    ------
+    ConfigError
+        A bad ``[units]`` section, a quantity without ``units.grain_size``,
+        wrong dimensions, an unparseable string or unknown unit, a
+        non-finite value; one line naming the key (docs/model.md, section 3.2).
+    """
+    if not isinstance(raw, dict):
+        return raw, _empty_record()
+    scales, given_units = _units_section(raw)
+    out, given = {}, {}
+    for section, keys in raw.items():
+        if section == "units":
+            continue
+        if not isinstance(keys, dict):
+            out[section] = keys
+            continue
+        out[section] = dict(keys)
+        for key, value in keys.items():
+            name = f"{section}.{key}" if isinstance(section, str) and isinstance(key, str) \
+                else None
+            if name in ("mixture.gamma", "mixture.v"):
+                _check_scale_key(name, value, scales)
+                continue
+            if name not in KEYS or not isinstance(value, str):
+                continue
+            q = parse_quantity(value, name)
+            out[section][key] = _to_grain(q, KEYS[name], name, value, scales)
+            given[name] = value
+    record = _empty_record()
+    if scales is not None:
+        record.update(scales)
+    record["units"] = given_units
+    record["given"] = given
+    return out, record
+
+
+def _check_scale_key(name, value, scales):
+    """mixture.gamma / mixture.v: plain numbers; with [units] absent or 1 (grain units)."""
+    alt = "units.collision_rate" if name == "mixture.gamma" else "units.rolling_speed"
+    if isinstance(value, str):
+        raise ConfigError(f"{name} = {quote(value)}: is the model's scale, a plain number; "
+                          f"give the physical value as {alt} in [units]")
+    if scales is not None and isinstance(value, (int, float)) and not isinstance(value, bool) \
+            and value != 1:
+        raise ConfigError(f"{name} = {quote(value)}: with [units] the config is in grain "
+                          f"units ({name[8:]} = 1); give the physical value as {alt}")
+
+
+def _empty_record():
+    return dict(grain_size=None, rolling_speed=None, collision_rate=None, speed_from=None,
+                gravity=None, bulk_density=None, gap=None, units={}, given={})
+
+
+def has_units(record):
+    """True when the record carries physical scales (the config had ``[units]``)."""
+    return bool(record) and record.get("grain_size") is not None
+
+
+# ------------------------------------------------------------------ grain units -> physical
+def _kind_of(name):
+    if name in _GRAIN:
+        return name
+    kind = KEYS.get(name) or METRIC_KINDS.get(name)
+    if kind is None:
+        raise ParameterError(f"name = {quote(name)}: not a dimensional config key, metric or "
+                             f"kind ({', '.join(_GRAIN)})")
+    return kind
+
+
+def _si_factor(record, kind):
+    """SI value of one grain unit of ``kind``."""
+    _, pd, pg = _GRAIN[kind]
+    return record["grain_size"] ** pd * record["collision_rate"] ** pg
+
+
+def to_unit(record, name, value, unit):
+    """``value`` (grain units of ``name``'s kind) in ``unit`` (a pint unit string).
+
+    ``name`` is a key of :data:`KEYS`, a metric of ``METRIC_KINDS`` or a kind
+    (``"length"``, ``"time"``, ``"speed"``, ``"area"``, ``"volume"``,
+    ``"flow2d"``, ``"flow3d"``, ``"rate"``, ``"angular_speed"``...).
+    E.g. ``to_unit(rec, "length", 375, "cm")`` is 30 at ``d = 0.8 mm``.
+    """
+    kind = _kind_of(name)
+    if value is None:
+        return None
+    if kind in ("angle", "wall_time"):
+        si = float(value)
+    else:
+        if not has_units(record):
+            raise ParameterError("record: no physical scales (the config had no [units])")
+        si = float(value) * _si_factor(record, kind)
+    return _snap(float(registry().Quantity(si, _KINDS[kind][0]).to(unit).magnitude))
+
+
+def to_physical(record, name, value_in_grain_units):
+    """``(value, unit)`` of a grain-unit number, in the units of :data:`DISPLAY_UNITS`.
+
+    Lengths in mm, times in s, speeds in mm/s, areas in mm^2, 2-D flows in
+    mm^2/s, rates in 1/s (docs/model.md, section 3.2).  Without physical scales
+    (``has_units(record)`` false) the value comes back in its grain unit
+    (``"d"``, ``"1/gamma"``, ``"d gamma"``, ``"v d"``...).  ``None`` stays None.
+    """
+    kind = _kind_of(name)
+    if not has_units(record) and kind not in ("angle", "wall_time"):
+        return value_in_grain_units, _GRAIN[kind][0]
+    unit = DISPLAY_UNITS[kind]
+    return to_unit(record, kind, value_in_grain_units, unit), unit
+
+
+def physical_values(record, resolved_cfg):
+    """The physical value of every dimensional key of a resolved config, in SI units.
+
+    Returns ``{"silo.length": {"value": 0.3, "unit": "m", "grain": 375.0,
+    "grain_unit": "d"}, ...}`` for each key of :data:`KEYS` present and not
+    None (angles and wall times are left out: they have no scale), with
+    ``"mass_flow"`` (kg/s) added to the feed flows when ``bulk_density``
+    (and for 2-D flows ``gap``) are known, and the scales as
+    ``units.grain_size``, ``units.rolling_speed``, ``units.collision_rate``
+    (and ``units.bulk_density``, ``units.gap``, ``units.gravity`` when
+    used).  Empty without physical scales.
+    """
+    if not has_units(record):
+        return {}
+    out = {}
+    for name, kind in KEYS.items():
+        if kind in ("angle", "wall_time"):
+            continue
+        section, key = name.split(".")
+        value = (resolved_cfg.get(section) or {}).get(key) \
+            if isinstance(resolved_cfg, dict) else None
+        if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        si = _snap(float(value) * _si_factor(record, kind))
+        entry = dict(value=si, unit=_KINDS[kind][0], grain=float(value),
+                     grain_unit=_GRAIN[kind][0])
+        rho, gap = record.get("bulk_density"), record.get("gap")
+        if kind == "flow2d" and rho is not None and gap is not None:
+            entry["mass_flow"] = dict(value=_snap(si * rho * gap), unit="kg/s")
+        elif kind == "flow3d" and rho is not None:
+            entry["mass_flow"] = dict(value=_snap(si * rho), unit="kg/s")
+        out[name] = entry
+    for key, unit in (("grain_size", "m"), ("rolling_speed", "m/s"), ("collision_rate", "1/s"),
+                      ("bulk_density", "kg/m^3"), ("gap", "m"), ("gravity", "m/s^2")):
+        if record.get(key) is not None:
+            out[f"units.{key}"] = dict(value=float(record[key]), unit=unit)
+    return out
+
+
+def physical_metrics(record, metrics):
+    """``{"layers.wavelength": {"value": ..., "unit": "mm"}, ...}`` of a metrics dict.
+
+    ``metrics`` is nested as :func:`fipy_granular.analysis.run_metrics`
+    returns it; every number whose dotted name is in ``METRIC_KINDS`` is
+    converted by :func:`to_physical`.  Empty without physical scales.
+    """
+    if not has_units(record):
+        return {}
+    out = {}
+
+    def walk(prefix, obj):
+        for k, v in obj.items():
+            name = f"{prefix}{k}"
+            if isinstance(v, dict):
+                walk(f"{name}.", v)
+            elif name in METRIC_KINDS and isinstance(v, (int, float)) \
+                    and not isinstance(v, bool):
+                value, unit = to_physical(record, name, v)
+                out[name] = dict(value=value, unit=unit)
+            elif name in METRIC_KINDS and v is None:
+                out[name] = dict(value=None, unit=DISPLAY_UNITS[METRIC_KINDS[name]])
+
+    walk("", metrics)
+    return out
+
+
+def length_unit(record, extent=None):
+    """The unit of picture axes: ``"mm"``, or ``"cm"`` when ``extent`` reaches 10 cm.
+
+    ``extent`` (grain sizes) is the largest length on the axis, e.g. the
+    silo's length; None gives mm.  Without physical scales: ``"d"``.  Convert
+    axis values with ``to_unit(record, "length", x, unit)``.
+    """
+    if not has_units(record):
+        return "d"
+    if extent is not None and float(extent) * record["grain_size"] >= 0.1:
+        return "cm"
+    return "mm"
+
+
+def _fmt(x):
+    return f"{x:.6g}"
+
+
+def annotate(record):
+    """Comment lines (each starting ``# ``) showing the physical and the grain-unit forms.
+
+    For the resolved config written back: the scales d, v, gamma (and where v
+    came from), the density and gap, and each key given as a quantity with
+    its grain-unit value.  Empty for a config without ``[units]`` and without
+    quantities.
+    """
+    if not record:
+        return []
+    lines = []
+    if has_units(record):
+        d, v, gamma = record["grain_size"], record["rolling_speed"], record["collision_rate"]
+        how = {"gravity": f"v = sqrt(g d), g = {_fmt(record['gravity'])} m/s^2: the "
+                          "package's assumption",
+               "rolling_speed": "v = units.rolling_speed",
+               "collision_rate": "v = gamma d, gamma = units.collision_rate"}
+        lines.append("# Physical units ([units]); the values below are in grain units:")
+        lines.append(f"#   grain size d = {_fmt(d * 1e3)} mm, rolling speed v = "
+                     f"{_fmt(v * 1e3)} mm/s")
+        lines.append(f"#     ({how[record['speed_from']]})")
+        lines.append(f"#   collision rate gamma = v/d = {_fmt(gamma)} 1/s: time unit "
+                     f"1/gamma = {_fmt(1e3 / gamma)} ms,")
+        lines.append(f"#     flow unit v d = {_fmt(v * d * 1e6)} mm^2/s")
+        extra = []
+        if record.get("bulk_density") is not None:
+            extra.append(f"bulk density {_fmt(record['bulk_density'])} kg/m^3")
+        if record.get("gap") is not None:
+            extra.append(f"gap {_fmt(record['gap'] * 1e3)} mm")
+        if extra:
+            lines.append(f"#   {', '.join(extra)}")
+        lines.append("#   [units] " + ", ".join(f"{k} = {quote(s)}" for k, s in
+                                                  (record.get("units") or {}).items()))
+    given = record.get("given") or {}
+    if given:
+        lines.append("# Given as quantities:")
+        for name, text in given.items():
+            kind = KEYS[name]
+            try:
+                q = parse_quantity(text, name)
+                grain = _to_grain(q, kind, name, text, record if has_units(record) else None)
+            except ConfigError:  # a record not made by to_grain_units
+                continue
+            lines.append(f"#   {name} = {quote(text)} = {_fmt(grain)} {_GRAIN[kind][0]}")
+    return lines
+
+
+def units_section(record):
+    """The ``[units]`` table that reproduces the record's scales exactly (SI strings).
+
+    Written back with the resolved config (whose numbers are in grain units),
+    :func:`to_grain_units` of the result gives the same scales again.  Empty
+    without physical scales.
+    """
+    if not has_units(record):
+        return {}
+    out = {"grain_size": f"{record['grain_size']!r} m"}
+    if record["speed_from"] == "rolling_speed":
+        out["rolling_speed"] = f"{record['rolling_speed']!r} m/s"
+    elif record["speed_from"] == "collision_rate":
+        out["collision_rate"] = f"{record['collision_rate']!r} 1/s"
+    elif record.get("gravity") is not None and record["gravity"] != DEFAULT_GRAVITY:
+        out["gravity"] = f"{record['gravity']!r} m/s^2"
+    if record.get("bulk_density") is not None:
+        out["bulk_density"] = f"{record['bulk_density']!r} kg/m^3"
+    if record.get("gap") is not None:
+        out["gap"] = f"{record['gap']!r} m"
+    return out
+
+
+def record_of(cfg):
+    """The record of a config whose ``units`` table is :func:`units_section`'s (or absent).
+
+    A resolved config that keeps ``cfg["units"] = units_section(record)``
+    gives its scales back with this (the quantity strings of ``given`` are
+    not kept there).
+    """
+    table = cfg.get("units") if isinstance(cfg, dict) else None
+    if not table:
+        return _empty_record()
+    return to_grain_units({"units": table})[1]
+
+
+def describe_error(record, message):
+    """``message`` with the quantity string the user gave, when it names a converted key.
+
+    ``resolve`` checks grain-unit numbers: ``"silo.length = 1250000.0: must
+    lie in (0, 1e+06] grain sizes"`` becomes ``"silo.length = 1250000.0
+    (given as '1 km'): must lie ..."``.  Other messages come back unchanged.
+    """
+    given = (record or {}).get("given") or {}
+    head, sep, tail = str(message).partition(": ")
+    name = head.split(" = ", 1)[0]
+    if not sep or name not in given or " = " not in head:
+        return message
+    return f"{head} (given as {quote(given[name])}): {tail}"
