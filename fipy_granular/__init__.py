@@ -8,6 +8,8 @@ granular mixtures III".  The public namespace:
   filling of a silo; :func:`steady_fill_cylindrical` - of a cylindrical silo;
 - :class:`Silo` - time-dependent filling, the deposit in the cross-section;
   :func:`fill_duration` - how long a pour takes to raise the surface;
+- :class:`CylindricalSilo` - a cylinder filled from a central spout, the deposit in
+  the (r, z) section; :class:`Drum` - a thin rotating drum;
 - :class:`Controller` - the one owner of time (frames, checkpoints, stops) that
   drives any model;
 - :func:`layer_measurement` (the one definition of a layer count), :func:`layers`,
@@ -30,6 +32,8 @@ from .job import run_job
 from .mixture import Mixture, ParameterError
 from .controller import Controller, frame_times
 from .silo import Silo, SimulationError, fill_duration
+from .cylinder import CylindricalSilo, fill_duration_cylindrical
+from .drum import Drum
 from .sweep import sweep
 from .steady import (PowerLaw, SteadyProfile, fit_power_law, local_exponent,
                      minimal_model_profile, power_law, power_law_exponent, steady_fill)
@@ -39,6 +43,7 @@ from .errors import CheckpointError, OutputError, WriteError
 
 
 __all__ = ["Mixture", "ParameterError", "presets", "Silo", "SimulationError", "fill_duration",
+           "CylindricalSilo", "fill_duration_cylindrical", "Drum",
            "Controller", "frame_times", "layers",
            "segregation_front", "layer_measurement", "run_metrics", "ConfigError",
            "CheckpointError", "OutputError", "WriteError", "estimate_run", "load_config", "resolve_config", "run_job", "sweep",

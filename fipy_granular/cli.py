@@ -47,6 +47,9 @@ def _parser():
     i = sub.add_parser("init", help="write an annotated example config")
     i.add_argument("file", nargs="?", default="silo.toml", help="where (default silo.toml)")
     i.add_argument("--overwrite", action="store_true", help="replace an existing file")
+    i.add_argument("--kind", choices=("silo", "cylinder", "drum"), default="silo",
+                   help="the geometry: the 2-D silo (default), a cylindrical silo or a "
+                        "rotating drum")
 
     sub.add_parser("presets", help="list the mixture presets")
 
@@ -127,7 +130,7 @@ def _cmd_init(args):
     if path.exists() and not args.overwrite:
         raise _BadInput(f"file = {str(path)!r}: exists; give --overwrite to replace it")
     from .io.vtk import atomic_write_text
-    atomic_write_text(path, example_toml())
+    atomic_write_text(path, example_toml(args.kind))
     print(f"wrote {path}")
     return 0
 

@@ -378,14 +378,14 @@ def _resolve_mixture(cfg):
 
 
 # ------------------------------------------------------------------ geometry
-def _geometry_source(name, base_dir=None):
+def _geometry_source(name, base_dir=None, key="silo.geometry"):
     """``(path, stored)`` of a ``silo.geometry`` value.
 
     A bare name (no slash, no suffix) is a file of ``meshes/``; anything
     else is a path, relative to ``base_dir`` (default the current directory),
     stored as an absolute path so that a resolved config finds it from anywhere.
     """
-    where = f"silo.geometry = {quote(name)}"
+    where = f"{key} = {quote(name)}"
     if not isinstance(name, str) or not name or "\x00" in name:
         raise ConfigError(f"{where}: must be a geometry name or a path")
     bare = "/" not in name and os.sep not in name and not Path(name).suffix
@@ -521,7 +521,13 @@ def _sizes(nx, ny, frames, vtk):
 
 
 def estimate(cfg):
-    """Resources of a resolved config, before anything is allocated.
+    """Resources of a resolved config, before anything is allocated (any kind of model)."""
+    kind, _ = schema_of(cfg)
+    return ESTIMATORS[kind](cfg)
+
+
+def _estimate_silo(cfg):
+    """Resources of a silo config, before anything is allocated.
 
     Returns a dict: ``nx``, ``ny``, ``cells`` (nx ny), ``steps`` (estimated
     time steps), ``memory_bytes`` (the deposit's float64 (ny, nx) arrays,
@@ -766,8 +772,217 @@ def example_toml(kind="silo"):
     return head + to_toml(cfg)
 
 
+# ---------------------------------------------------------------- the rotating drum
+_RUN_COMMON = {k: SCHEMA["run"][k] for k in ("duration", "frames", "vtk", "pictures",
+                                            "checkpoint_seconds", "cfl", "gamma_dt")}
+
+DRUM_SCHEMA = {
+    "mixture": SCHEMA["mixture"],
+    "drum": {
+        "radius": (float, 50.0, "grain sizes: radius R of the disk, in (4, 1e4]"),
+        "fill": (float, 0.5, "area fraction of the disk holding grains, in [0.05, 0.95]"),
+        "omega": (float, 0.002, "units of gamma: angular speed (counter-clockwise), in (0, 1]"),
+        "n": (int, None, "surface cells along the free surface (default 2 radius: cells of "
+                         "about one grain); the bed's polar grid has n/2 rings"),
+        "surface_layer": (float, None, "grain sizes: static surface layer the exchange sees "
+                                       "(default 1)"),
+        "initial": (float, 0.5, "phi_1 of the bed at t = 0, in [0, 1]"),
+    },
+    "run": {
+        "rotations": (float, 5.0, "rotations of the drum to run (from t = 0), in (0, 1e5]"),
+        **_RUN_COMMON,
+    },
+}
+DRUM_SCHEMA["run"]["duration"] = (float, None, "1/gamma: simulated time to run (overrides "
+                                               "rotations)")
+
+
+def _drum_sizes(cfg):
+    d, r = cfg["drum"], cfg["run"]
+    n = d["n"] if d["n"] is not None else 2 * int(math.ceil(d["radius"]))
+    n_rho = max(n // 2, 1)
+    n_phi = int(math.ceil(2 * math.pi * d["radius"] / (2 * d["radius"] / n)))
+    cells = n_rho * n_phi
+    frame = 4 * 8 * cells + 8 * 8 * n + 4096
+    checkpoint = 2 * 8 * cells + 6 * 8 * n + 4096
+    memory = 12 * 8 * cells + 40 * 8 * n + frame + checkpoint
+    return dict(n=n, n_rho=n_rho, n_phi=n_phi, cells=cells, memory_bytes=memory,
+                frame_bytes=frame, checkpoint_bytes=checkpoint, frames=r["frames"],
+                disk_bytes=2 * checkpoint + ((r["frames"] + 1) * frame if r["vtk"] else 0))
+
+
+def _drum_duration(cfg):
+    """The drum's run time in 1/gamma: run.duration, else run.rotations turns."""
+    r = cfg["run"]
+    return r["duration"] if r["duration"] is not None else \
+        r["rotations"] * 2 * math.pi / cfg["drum"]["omega"]
+
+
+def _estimate_drum(cfg):
+    out = _drum_sizes(cfg)
+    d, r = cfg["drum"], cfg["run"]
+    ds = 2 * d["radius"] / out["n"]
+    dt = min(r["cfl"] * ds, r["gamma_dt"], 2 * math.pi / out["n_phi"] / d["omega"])
+    out["steps"] = int(math.ceil(_drum_duration(cfg) / dt))
+    return out
+
+
+def _resolve_drum(cfg, base_dir=None):
+    d, r = cfg["drum"], cfg["run"]
+    checks = [("drum.radius", 4 < d["radius"] <= 1e4, "must lie in (4, 1e4] grain sizes"),
+              ("drum.fill", 0.05 <= d["fill"] <= 0.95, "must lie in [0.05, 0.95]"),
+              ("drum.omega", 0 < d["omega"] <= 1.0, "must lie in (0, 1] (units of gamma)"),
+              ("drum.n", d["n"] is None or 8 <= d["n"] <= 10**6, "must lie in [8, 1e6]"),
+              ("drum.surface_layer", d["surface_layer"] is None
+               or 0 < d["surface_layer"] <= LIMITS["surface_layer"],
+               f"must lie in (0, {LIMITS['surface_layer']:g}] grain sizes"),
+              ("drum.initial", 0 <= d["initial"] <= 1, "must lie in [0, 1]"),
+              ("run.rotations", 0 < r["rotations"] <= 1e5, "must lie in (0, 1e5]"),
+              ("run.duration", r["duration"] is None or 0 < r["duration"] <= LIMITS["duration"],
+               f"must lie in (0, {LIMITS['duration']:g}] (1/gamma)")]
+    _common_run_checks(cfg, checks)
+    est = _estimate_drum(cfg)
+    avail = available_memory()
+    if avail is not None and est["memory_bytes"] > avail:
+        key = "drum.n" if d["n"] is not None else "drum.radius"
+        raise ConfigError(f"{key} = {quote(d[key[5:]])}: {est['n_rho']} x {est['n_phi']} bed "
+                          f"cells need about {_gb(est['memory_bytes'])} of memory, this machine "
+                          f"has {_gb(avail)} available")
+    if est["steps"] > LIMITS["steps"]:
+        key = "run.duration" if r["duration"] is not None else "run.rotations"
+        raise ConfigError(f"{key} = {quote(r[key[4:]])}: about {est['steps']:.3g} time steps, "
+                          f"more than {LIMITS['steps']:g}; fewer rotations or a coarser drum.n")
+
+
+def _common_run_checks(cfg, checks):
+    """The checks of the keys every kind shares ([run] frames, cadences, step control)."""
+    r = cfg["run"]
+    checks = list(checks) + [
+        ("run.frames", 1 <= r["frames"] <= LIMITS["frames"], f"must lie in [1, {LIMITS['frames']}]"),
+        ("run.checkpoint_seconds", 0 <= r["checkpoint_seconds"] <= LIMITS["checkpoint_seconds"],
+         f"must lie in [0, {LIMITS['checkpoint_seconds']:g}]"),
+        ("run.cfl", 0 < r["cfl"] <= 0.5, "must lie in (0, 0.5]"),
+        ("run.gamma_dt", 0 < r["gamma_dt"] <= 0.5, "must lie in (0, 0.5]")]
+    for key, ok, why in checks:
+        if not ok:
+            section, name = key.split(".")
+            raise ConfigError(f"{key} = {quote(cfg[section][name])}: {why}")
+
+
+def build_drum(cfg):
+    """A :class:`~fipy_granular.drum.Drum` from a resolved config, and the run plan."""
+    from .drum import Drum
+    mix = mixture_from_config(cfg["mixture"])
+    d, r = cfg["drum"], cfg["run"]
+    g, length = mix.gamma, mix.grain_size
+    model = Drum(mix, d["radius"] * length, fill=d["fill"], omega=d["omega"] * g, n=d["n"],
+                 surface_layer=None if d["surface_layer"] is None else d["surface_layer"] * length,
+                 initial=d["initial"], cfl=r["cfl"], gamma_dt=r["gamma_dt"])
+    until = _drum_duration(cfg) / g
+    return model, dict(until=until, every=until / r["frames"], grain_size=length, gamma=g)
+
+
+# ---------------------------------------------------------------- the cylindrical silo
+_CYL = {
+    "cylinder": {
+        "radius": (float, 100.0, "grain sizes: wall radius r_w"),
+        "spout_radius": (float, 2.0, "grain sizes: spout radius r_s (the feed enters at r_s; "
+                                     "R ~ 1/r diverges at the axis), 0 < r_s < radius"),
+        "nr": (int, 200, "rings of [r_s, r_w], 3 or more"),
+        "height": (float, None, "grain sizes: height kept as the deposit (default: enough)"),
+        "nz": (int, None, "cell rows of the deposit (default: 2 per grain size)"),
+        "geometry": (str, "rectangle", "floor: a file of meshes/ read with x/L = (r_w - r) / "
+                                       "(r_w - r_s) (wall at x = 0, spout at x = L as in "
+                                       "the 2-D cell), so 'hopper' is a conical bottom"),
+        "initial": (str, "empty", "'empty' or 'heap' (a cone at heap_angle from the wall's "
+                                  "foot up to the spout)"),
+        "heap_angle": (float, None, "degrees: angle of the initial cone (default: mean repose)"),
+        "surface_layer": (float, 1.0, "grain sizes: static surface layer the exchange sees"),
+        "small_angle": (bool, False, "true: theta = -dh/dr; false: arctan"),
+    },
+    "feed": {
+        "Q1": (float, None, "v d^2 (volume per unit time): feed of species 1 through the "
+                            "spout; default pi r_s (one grain layer per unit rim length)"),
+        "Q2": (float, None, "v d^2: feed of species 2; Q1 + Q2 > 0"),
+    },
+}
+CYLINDER_SCHEMA = {"mixture": SCHEMA["mixture"], "cylinder": _CYL["cylinder"],
+                   "feed": _CYL["feed"], "run": SCHEMA["run"]}
+
+
+def _estimate_cylinder(cfg):
+    from .cylinder import plan
+    c, r = cfg["cylinder"], cfg["run"]
+    out = _sizes(c["nr"], c["nz"], r["frames"], r["vtk"])
+    out["nr"], out["nz"] = out.pop("nx"), out.pop("ny")
+    p = plan(cfg)
+    dr = (c["radius"] - c["spout_radius"]) / c["nr"]
+    R_s = sum(p["feed"]) / (2 * math.pi * c["spout_radius"])  # rolling thickness at the spout
+    dt = min(r["cfl"] * dr, r["gamma_dt"], r["cfl"] * dr / max(R_s, 1e-300))
+    out["steps"] = int(math.ceil(p["duration"] / dt))
+    return out
+
+
+def _resolve_cylinder(cfg, base_dir=None):
+    from .cylinder import plan
+    c, f, r = cfg["cylinder"], cfg["feed"], cfg["run"]
+    lim = LIMITS
+    checks = [("cylinder.radius", 0 < c["radius"] <= lim["length"],
+               f"must lie in (0, {lim['length']:g}] grain sizes"),
+              ("cylinder.spout_radius", 0 < c["spout_radius"] < c["radius"],
+               "must lie in (0, radius) grain sizes"),
+              ("cylinder.nr", 3 <= c["nr"] <= lim["cells_1d"], f"must lie in [3, {lim['cells_1d']}]"),
+              ("cylinder.nz", c["nz"] is None or 1 <= c["nz"] <= lim["cells_1d"],
+               f"must lie in [1, {lim['cells_1d']}]"),
+              ("cylinder.height", c["height"] is None or 0 < c["height"] <= lim["height"],
+               f"must lie in (0, {lim['height']:g}] grain sizes"),
+              ("cylinder.surface_layer", 0 < c["surface_layer"] <= lim["surface_layer"],
+               f"must lie in (0, {lim['surface_layer']:g}] grain sizes"),
+              ("cylinder.initial", c["initial"] in ("empty", "heap"), "must be 'empty' or 'heap'"),
+              ("cylinder.heap_angle", c["heap_angle"] is None or 0 < c["heap_angle"] < 90,
+               "degrees in (0, 90)"),
+              ("feed.Q1", f["Q1"] is None or 0 <= f["Q1"] <= 1e9, "must lie in [0, 1e9] v d^2"),
+              ("feed.Q2", f["Q2"] is None or 0 <= f["Q2"] <= 1e9, "must lie in [0, 1e9] v d^2"),
+              ("run.rise", 0 < r["rise"] <= lim["rise"], f"must lie in (0, {lim['rise']:g}]"),
+              ("run.duration", r["duration"] is None or 0 < r["duration"] <= lim["duration"],
+               f"must lie in (0, {lim['duration']:g}] (1/gamma)"),
+              ("run.backend", r["backend"] in ("numba", "fipy"), "must be 'numba' or 'fipy'")]
+    _common_run_checks(cfg, checks)
+    for key in ("Q1", "Q2"):  # default: one grain layer per unit length of the spout's rim
+        f[key] = math.pi * c["spout_radius"] if f[key] is None else f[key]
+    if f["Q1"] + f["Q2"] < lim["min_influx"]:
+        raise ConfigError(f"feed.Q1 = {quote(f['Q1'])}: Q1 + Q2 must be >= "
+                          f"{lim['min_influx']:g} v d^2 (the fill would never end)")
+    path, stored = _geometry_source(c["geometry"], base_dir, key="cylinder.geometry")
+    _floor_points(path, c["geometry"])
+    c["geometry"] = stored
+    p = plan(cfg, base_dir)
+    if c["height"] is None:
+        c["height"] = float(math.ceil(p["need"]))
+    elif c["height"] < p["need"]:
+        raise ConfigError(f"cylinder.height = {quote(c['height'])}: the fill needs about "
+                          f"{math.ceil(p['need'])} grain sizes; raise it or lower run.rise")
+    if c["nz"] is None:
+        c["nz"] = int(math.ceil(2 * c["height"]))
+    est = _estimate_cylinder(cfg)
+    avail = available_memory()
+    if avail is not None and est["memory_bytes"] > avail:
+        key = "cylinder.nr" if c["nr"] > c["nz"] else "cylinder.nz"
+        raise ConfigError(f"{key} = {quote(c[key[9:]])}: {c['nr']} x {c['nz']} deposit cells "
+                          f"need about {_gb(est['memory_bytes'])} of memory, this machine has "
+                          f"{_gb(avail)} available")
+    if est["steps"] > lim["steps"]:
+        key = "run.duration" if r["duration"] is not None else "run.rise"
+        raise ConfigError(f"{key} = {quote(r[key[4:]])}: about {est['steps']:.3g} time steps, "
+                          f"more than {lim['steps']:g}")
+
+
 #: the schema of each kind of model, by its geometry section
-SCHEMAS = {"silo": SCHEMA}
+SCHEMAS = {"silo": SCHEMA, "drum": DRUM_SCHEMA, "cylinder": CYLINDER_SCHEMA}
 
 #: the resolver of each kind: fills the defaults that depend on other keys, checks sizes
-RESOLVERS = {"silo": _resolve_silo}
+RESOLVERS = {"silo": _resolve_silo, "drum": _resolve_drum, "cylinder": _resolve_cylinder}
+
+#: the resource estimate of each kind (before anything is allocated)
+ESTIMATORS = {"silo": _estimate_silo, "drum": _estimate_drum,
+              "cylinder": _estimate_cylinder}

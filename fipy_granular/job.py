@@ -321,7 +321,7 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
     if cfg["run"]["vtk"]:
         _draw(silo, out, kind.final_outputs(silo))
     if cfg["run"]["pictures"]:
-        _draw(silo, out, kind.pictures(silo))
+        _draw(silo, out, kind.pictures(silo, frame_means))
     atomic_write_text(out / "metrics.json", json.dumps(result, indent=2, default=float) + "\n")
     checkpoint(silo, complete=True)
     return result
@@ -354,9 +354,16 @@ def dry_run(cfg=None, measure=True):
     """
     cfg = resolve(cfg)
     est = estimate(cfg)
-    s, r = cfg["silo"], cfg["run"]
-    lines = [f"cells: {s['nx']} along the slope, deposit {s['nx']} x {s['ny']} = "
-             f"{s['nx'] * s['ny']:,}",
+    r = cfg["run"]
+    if "silo" in cfg:
+        s = cfg["silo"]
+        cells = s["nx"]
+        head = (f"cells: {s['nx']} along the slope, deposit {s['nx']} x {s['ny']} = "
+                f"{s['nx'] * s['ny']:,}")
+    else:
+        cells = est.get("n", est["cells"])
+        head = f"cells: {cells} along the surface, {est['cells']:,} in the bed or deposit"
+    lines = [head,
              f"steps: about {est['steps']:,.0f} (duration "
              f"{kind_of(cfg).until(cfg) * cfg['mixture']['gamma']:.6g} / gamma)",
              f"memory: about {est['memory_bytes'] / 1e6:,.1f} MB",
@@ -366,25 +373,31 @@ def dry_run(cfg=None, measure=True):
              "in all"]
     if measure:
         cost = measure_cost(cfg)
-        total = cost * s["nx"] * est["steps"]
+        total = cost * cells * est["steps"]
         lines.append(f"expected time: about {total:,.1f} s ({cost * 1e9:.0f} ns per cell and "
                      "step, measured now)")
     return lines
 
 
 def measure_cost(cfg, seconds=0.3):
-    """Wall seconds per surface cell and step of this config's fill, measured on a short run."""
+    """Wall seconds per surface cell and step of this config's run, measured on a short run.
+
+    A silo is measured on a piece at most 2000 cells wide (the cost per cell
+    and step is flat in nx); other kinds on the model itself.
+    """
     import copy
     small = copy.deepcopy(cfg)
-    nx = min(cfg["silo"]["nx"], 2000)
-    small["silo"].update(nx=nx, length=cfg["silo"]["length"] * nx / cfg["silo"]["nx"],
-                         height=None, ny=None)
-    silo, plan = kind_of(cfg).build(resolve(small))
-    silo.advance(silo.t, max_steps=0)  # compile first
+    if "silo" in cfg and kind_of(cfg).name == "silo":
+        nx = min(cfg["silo"]["nx"], 2000)
+        small["silo"].update(nx=nx, length=cfg["silo"]["length"] * nx / cfg["silo"]["nx"],
+                             height=None, ny=None)
+        small = resolve(small)
+    model, plan = kind_of(cfg).build(small)
+    model.advance(model.t, max_steps=0)  # compile first
     steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds and silo.t < plan["until"]:
-        steps += silo.advance(plan["until"], max_steps=200)
-    return (time.perf_counter() - start) / max(steps, 1) / nx
+    while time.perf_counter() - start < seconds and model.t < plan["until"]:
+        steps += model.advance(plan["until"], max_steps=200)
+    return (time.perf_counter() - start) / max(steps, 1) / model.cells
 
 
 def summarise(directory):

@@ -68,7 +68,7 @@ class Kind:
         from .analysis import run_metrics
         return run_metrics(model, frame_values, config_hash=config_hash)
 
-    def pictures(self, model):
+    def pictures(self, model, frame_values=()):
         """``[(file name, draw(model, path))]`` written at the end when ``run.pictures``."""
         from .plotting import deposit_figure, profiles_figure
         return [("deposit.png", deposit_figure), ("profiles.png", profiles_figure)]
@@ -104,6 +104,166 @@ class Kind:
                 f"{lay['y_to']:.3g} d (swing >= {lay['min_swing']:g}): {lay['count']}")
 
 
+class DrumKind(Kind):
+    """The thin rotating drum (:class:`~fipy_granular.drum.Drum`), config section ``[drum]``."""
+
+    name = "drum"
+
+    def build(self, cfg):
+        from .config import build_drum
+        return build_drum(cfg)
+
+    def state_spec(self, cfg):
+        return self.build(cfg)[0].state_spec()  # the bed grid is small: build it
+
+    def until(self, cfg):
+        from .config import _drum_duration
+        return _drum_duration(cfg) / cfg["mixture"]["gamma"]
+
+    def datasets(self, model):
+        from .io.vtk_drum import datasets
+        return datasets(model)
+
+    def frame_value(self, model):
+        """The segregation index (recorded at each frame: its history)."""
+        return float(model.segregation_index())
+
+    def start_value(self, model):
+        return float(model.segregation_index())
+
+    def progress_text(self, model, start):
+        return f"{model.rotations:.2f} rotations, segregation index {model.segregation_index():.3f}"
+
+    def _history(self, model, frame_values):
+        return [(t / model.period, v) for t, v in frame_values]
+
+    def metrics(self, model, frame_values, config_hash):
+        from .drum import metrics
+        out = metrics(model, self._history(model, frame_values))
+        out["config_hash"] = config_hash
+        return _clean(out)
+
+    def pictures(self, model, frame_values=()):
+        from .plotting_drum import animation, drum_figure, segregation_figure
+        history = self._history(model, frame_values)
+        return [("drum.png", drum_figure),
+                ("segregation.png", lambda m, path: segregation_figure(history, path)),
+                ("drum.gif", animation)]
+
+    def final_outputs(self, model):
+        return []
+
+    def summary_lines(self, cfg):
+        d = cfg["drum"]
+        return [f"  drum: R = {d['radius']:g} d, fill {d['fill']:g}, omega = {d['omega']:g} "
+                f"gamma, n = {d['n'] if d['n'] is not None else 'default'}, initial phi1 = "
+                f"{d['initial']:g}"]
+
+    def metric_lines(self, m):
+        mb = m["mass_balance"]
+        return [f"  mass balance: relative residual "
+                f"{_fmt(mb['species1']['relative_residual'], 2)} (species 1), "
+                f"{_fmt(mb['species2']['relative_residual'], 2)} (species 2)",
+                f"  {_fmt(m['rotations'])} rotations; segregation index "
+                f"{_fmt(m['segregation_index'])}; core minus rim phi1 "
+                f"{_fmt(m['core_minus_rim'])}"]
+
+    def done_text(self, result):
+        return (f"{result['rotations']:.3g} rotations, segregation index "
+                f"{result['segregation_index']:.3f}, core minus rim phi1 "
+                f"{result['core_minus_rim']:.3f}")
+
+
+class CylinderKind(Kind):
+    """What a configured run needs of the cylindrical silo (:mod:`fipy_granular.kinds`).
+
+    config section ``[cylinder]``.
+    """
+
+    name = "cylinder"
+
+    def build(self, cfg):
+        from .cylinder import build
+        return build(cfg)
+
+    def state_spec(self, cfg):
+        from .cylinder import CylindricalSilo, _section_size
+        fake = CylindricalSilo.__new__(CylindricalSilo)
+        fake.nr = cfg["cylinder"]["nr"]
+        fake.nz = _section_size(cfg)[1]
+        return CylindricalSilo.state_spec(fake)
+
+    def until(self, cfg):
+        from .cylinder import plan
+        return plan(cfg)["duration"] / cfg["mixture"]["gamma"]
+
+    def datasets(self, model):
+        from .io.vtk_cylinder import datasets
+        return datasets(model)
+
+    def frame_value(self, model):
+        from .cylinder import mean_height
+        return mean_height(model)
+
+    def start_value(self, model):
+        return self.frame_value(model)
+
+    def progress_text(self, model, start):
+        from .cylinder import mean_height
+        d = model.mixture.grain_size
+        return f"mean rise {(mean_height(model) - start) / d:.1f} d"
+
+    def metrics(self, model, frame_values, config_hash):
+        from .cylinder import metrics
+        return metrics(model, frame_values, config_hash=config_hash)
+
+    def pictures(self, model, frame_values=()):
+        from .plotting_cylinder import deposit_figure, radial_profiles_figure
+        return [("deposit.png", deposit_figure), ("profiles.png", radial_profiles_figure)]
+
+    def final_outputs(self, model):
+        from .io.vtk_cylinder import write_3d
+        return [("silo3d.vtu", write_3d)]
+
+    def summary_lines(self, cfg):
+        from .cylinder import _section_size, plan
+        c = cfg["cylinder"]
+        q = plan(cfg)["feed"]
+        return [f"  cylinder: r_w = {c['radius']:g} d, spout r_s = {c['spout_radius']:g} d, "
+                f"{c['nr']} x {_section_size(cfg)[1]} cells, geometry {c['geometry']!r}, "
+                f"start {c['initial']!r}",
+                f"  feed: Q1 = {q[0]:g}, Q2 = {q[1]:g} v d^2"]
+
+    def metric_lines(self, m):
+        mb, rise, seg = m["mass_balance"], m["rise_rate"], m["radial_segregation"]
+        return [
+            f"  mass balance: relative residual {_fmt(mb['species1']['relative_residual'], 2)} "
+            f"(species 1), {_fmt(mb['species2']['relative_residual'], 2)} (species 2)",
+            f"  rise rate: {_fmt(rise['measured'])} d per 1/gamma (expected "
+            f"{_fmt(rise['expected'])})",
+            f"  radial segregation at z = {_fmt(seg['z'])} d: phi1 {_fmt(seg['phi1_axis'])} "
+            f"(axis side), {_fmt(seg['phi1_wall'])} (wall side), front at r = "
+            f"{_fmt(seg['front_radius'])} d"]
+
+    def done_text(self, result):
+        seg = result["radial_segregation"]
+        return (f"laid phi1 at z = {seg['z']:.3g} d: {seg['phi1_axis']:.3g} (axis side), "
+                f"{seg['phi1_wall']:.3g} (wall side)")
+
+
+def _clean(value):
+    """Non-finite numbers as None (JSON null), numpy scalars as Python numbers."""
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (np.floating, np.integer)):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def _fmt(value, digits=3):
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "none"
@@ -111,7 +271,7 @@ def _fmt(value, digits=3):
 
 
 #: the kinds of model a config can name, by section
-KINDS = {"silo": Kind()}
+KINDS = {"silo": Kind(), "cylinder": CylinderKind(), "drum": DrumKind()}
 
 
 def kind_of(cfg):
@@ -120,3 +280,4 @@ def kind_of(cfg):
         if name != "silo" and name in cfg:
             return kind
     return KINDS["silo"]
+

@@ -56,8 +56,9 @@ def test_the_controller_knows_no_model():
 
 def test_every_reference_to_the_model_document_exists():
     """The repository stands alone: docs/model.md exists, and every 'docs/model.md, section
-    N.M' cited in the sources, tests and README names a heading it has; no file cites a
-    MODEL.md that a user of the clone does not have."""
+    N.M' cited in the sources, tests and README names a heading it has; no file cites the
+    project's outside notes (a file named in capitals, MODEL dot md), which a user of the
+    clone does not have."""
     import re
     root = PKG.parent
     doc = (root / "docs" / "model.md").read_text()
@@ -66,6 +67,6 @@ def test_every_reference_to_the_model_document_exists():
              *(root / "examples").glob("*.py")]
     for path in files:
         text = path.read_text()
-        assert "MODEL.md" not in text.replace("docs/model.md", ""), path
+        assert ("MODEL" + ".md") not in text, path
         for cited in re.findall(r"docs/model\.md,? sections? (\d+(?:\.\d+)*)", text):
             assert cited in headings, (path, cited)

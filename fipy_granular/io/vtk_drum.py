@@ -1,0 +1,51 @@
+"""ParaView frames of a rotating drum (:class:`fipy_granular.drum.Drum`).
+
+:func:`datasets` gives the two datasets of a frame, for
+:meth:`fipy_granular.io.vtk.VTKSeries.write_datasets` (and so ``bed.pvd``,
+``surface.pvd``):
+
+- ``"bed"``: the co-rotating polar grid as a ``StructuredGrid`` (``.vts``)
+  whose points are placed in the lab frame at the frame's time, so the series
+  shows the disk turning.  Cell arrays ``phi1`` (NaN in empty cells),
+  ``phi2``, ``volume1``, ``volume2`` and ``fill`` (the fraction of the cell
+  holding grains).  The store above the chord is on the surface line.
+- ``"surface"``: the free surface as a line (``.vtp``) at height h above the
+  reference chord, with point arrays ``s``, ``h``, ``R1``, ``R2``, ``flux``,
+  ``phi1`` (the surface layer's composition).
+
+Both carry the time in ``field_data["time"]``.
+"""
+
+import math
+
+import numpy as np
+
+__all__ = ["datasets"]
+
+
+def datasets(model):
+    """The frame of a drum: ``{"bed": (StructuredGrid, "vts"), "surface": (PolyData, "vtp")}``."""
+    import pyvista as pv
+    d = model
+    b = np.arange(d.n_phi + 1) * d.dphi + d.omega * d.t + d.beta - 0.5 * math.pi
+    rr, bb = np.meshgrid(d.rho_edges, b, indexing="ij")  # (n_rho + 1, n_phi + 1)
+    x = rr * np.cos(bb)
+    y = rr * np.sin(bb)
+    # VTK structured points: i fastest; take i along phi, j along rho
+    grid = pv.StructuredGrid(np.ascontiguousarray(x.T)[..., None],
+                             np.ascontiguousarray(y.T)[..., None],
+                             np.zeros_like(x.T)[..., None])
+    tot = d.vol1 + d.vol2
+    phi = d._cell_phi()
+    for name, arr in (("phi1", phi), ("phi2", 1.0 - phi), ("volume1", d.vol1),
+                      ("volume2", d.vol2), ("fill", tot / d.cell_area[:, None])):
+        grid.cell_data[name] = np.ascontiguousarray(arr).ravel()  # phi fastest, then rho
+    grid.field_data["time"] = np.array([d.t])
+    h = d.h
+    xs, ys = d._lab_of_chord(d.s, h)
+    line = pv.lines_from_points(np.column_stack([xs, ys, np.zeros(d.n)]))
+    for name, arr in (("s", d.s), ("h", h), ("R1", d.R1), ("R2", d.R2), ("flux", d.flux()),
+                      ("phi1", d.phi1)):
+        line.point_data[name] = np.asarray(arr, dtype=float)
+    line.field_data["time"] = np.array([d.t])
+    return {"bed": (grid, "vts"), "surface": (line, "vtp")}
