@@ -29,7 +29,8 @@ import math
 import os
 from pathlib import Path
 
-from .config import SCHEMA, ConfigError, _geometry_source, config_hash, read_toml, resolve
+from .config import (SCHEMAS, ConfigError, _geometry_source, config_hash, read_toml, resolve,
+                     schema_of)
 from .errors import quote
 
 #: most cases a sweep may have (checked before the cases are listed)
@@ -43,7 +44,10 @@ SUMMARY_COLUMNS = ("layers.count", "layers.wavelength", "layers.swing",
                    "segregation_front.width", "segregation_front.phi_wall",
                    "segregation_front.phi_pour", "rise_rate.measured", "steps", "wall_time_s",
                    "mass_balance.species1.relative_residual",
-                   "mass_balance.species2.relative_residual")
+                   "mass_balance.species2.relative_residual",
+                   # the cylindrical silo and the drum (NaN for the others)
+                   "radial_segregation.phi1_axis", "radial_segregation.phi1_wall",
+                   "radial_segregation.front_radius", "segregation_index", "core_minus_rim")
 
 
 def _flatten_axes(axes, prefix="", depth=0):
@@ -138,9 +142,12 @@ def load_sweep(source, base_dir=None):
     axes = _flatten_axes(raw.get("axes", {}))
     if not axes:
         raise ConfigError("sweep.axes: give at least one axis, e.g. \"mixture.lam\" = [4.0, 12.0]")
+    # the axes name keys of the base's kind of model (or of a geometry section they add)
+    kinds_named = {p.split(".")[0] for p in axes} & set(SCHEMAS)
+    _, schema = schema_of({**{k: {} for k in kinds_named}, **base})
     for path, values in axes.items():
         parts = path.split(".")
-        if len(parts) != 2 or parts[0] not in SCHEMA or parts[1] not in SCHEMA[parts[0]]:
+        if len(parts) != 2 or parts[0] not in schema or parts[1] not in schema[parts[0]]:
             raise ConfigError(f"sweep.axes.{_plain(path)}: not a config key (section.key)")
         if not isinstance(values, list) or not values:
             raise ConfigError(f"sweep.axes.{path} = {quote(values)}: must be a non-empty list")
@@ -259,9 +266,12 @@ def classify_regime(metrics, min_pairs=2, min_swing=0.5, max_front=0.25, length=
     ``min_swing`` are met at x = L/2; ``complete segregation`` when each
     species is pure (within 0.05) at its end of a horizontal line and the
     front is narrower than ``max_front`` L; else ``continuous segregation``.
+    Runs of other geometries (cylinder, drum) are ``n/a``.
     """
     if metrics is None:
         return "failed"
+    if "layers" not in metrics or "segregation_front" not in metrics:
+        return "n/a"  # not a 2-D silo: no regime classification (yet)
     lay = metrics["layers"]
     if lay["count"] >= min_pairs and (lay["swing"] or 0) > min_swing:
         return "stratification"
@@ -291,7 +301,7 @@ def _summary(spec, cases, results, ids, resolved):
         m = res["metrics"]
         for col in SUMMARY_COLUMNS:
             row[col] = math.nan if m is None else _get(m, col)
-        length = cfg["silo"]["length"] if cfg is not None else None
+        length = cfg["silo"]["length"] if cfg is not None and "silo" in cfg else None
         row["regime"] = classify_regime(m, length=length)
         rows.append(row)
     table = pd.DataFrame(rows)

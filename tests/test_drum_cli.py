@@ -84,3 +84,15 @@ def test_init_writes_a_drum_config_that_runs_its_checks(tmp_path, capsys):
     both = tmp_path / "both.toml"
     both.write_text(DRUM + "[silo]\nnx = 20\n")
     assert main(["run", str(both), "-o", str(tmp_path / "o")]) == 2
+
+
+def test_a_sweep_over_drums(tmp_path):
+    from fipy_granular import sweep
+    spec = {"base": {"mixture": {"preset": "complete-segregation"},
+                     "drum": {"radius": 10.0, "omega": 0.01},
+                     "run": {"rotations": 0.5, "frames": 2, "vtk": False, "pictures": False}},
+            "axes": {"drum.fill": [0.4, 0.6]}}
+    ds = sweep(spec, output=tmp_path / "sw", workers=1, progress=False)
+    assert list(ds["status"].values) == ["done", "done"]
+    assert all(v == "n/a" for v in ds["regime"].values)
+    assert all(0 <= v <= 1 for v in ds["segregation_index"].values)

@@ -40,7 +40,7 @@ def test_sweep_on_a_local_cluster_equals_cases_run_one_by_one(tmp_path):
                 continue
             want = alone["metrics"]
             for part in col.split("."):
-                want = want[part]
+                want = want.get(part) if isinstance(want, dict) else None  # None: other kinds
             got = row[col].item()
             if want is None:
                 assert np.isnan(got)
