@@ -111,17 +111,15 @@ def _cmd_run(args):
         print(f"done: {result['steps']} steps in {result['elapsed_s']:.1f} s "
               f"({result['wall_time_s']:.1f} s computing); mass residual "
               f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
-              f"{_kind_text(args.resume and output, cfg, result)}; output in {output}")
+              f"{_kind_text(output, result)}; output in {output}")
     return 0
 
 
-def _kind_text(resumed, cfg, result):
+def _kind_text(output, result):
     """The kind's closing words (the silo: the one layer measurement, with its window)."""
     from .config import load
     from .kinds import kind_of
-    if cfg is None:
-        cfg = load(Path(resumed) / "config.toml")
-    return kind_of(cfg).done_text(result)
+    return kind_of(load(Path(output) / "config.toml")).done_text(result)
 
 
 def _cmd_init(args):

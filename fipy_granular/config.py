@@ -121,8 +121,14 @@ SCHEMA = {
         "pictures": (bool, True, "write deposit.png and profiles.png at the end"),
         "checkpoint_seconds": (float, 30.0, "wall-clock seconds between checkpoints (taken at "
                                             "frames; 0: at every frame), <= 1e7"),
-        "cfl": (float, 0.2, "convection CFL number v dt/dx, in (0, 0.5]"),
-        "gamma_dt": (float, 0.1, "largest gamma dt, in (0, 0.5]"),
+        "stepping": (str, "fast", "'fast' (the exchange integrated exactly over a step, steps "
+                                  "limited by the outflow and uphill CFL numbers) or "
+                                  "'reference' (the explicit scheme: cfl and gamma_dt)"),
+        "fast_cfl": (float, 1.0, "fast stepping: outflow CFL number v n dt/dx, in (0, 1]"),
+        "fast_uphill": (float, 0.8, "fast stepping: uphill CFL number gamma R cos^2(theta) "
+                                    "dt/dx, in (0, 1]"),
+        "cfl": (float, 0.2, "reference stepping: convection CFL number v dt/dx, in (0, 0.5]"),
+        "gamma_dt": (float, 0.1, "reference stepping: largest gamma dt, in (0, 0.5]"),
         "backend": (str, "numba", "'numba' (compiled loop) or 'fipy' (FiPy terms, slow)"),
     },
 }
@@ -499,15 +505,34 @@ def available_memory():
     return min(found) if found else None
 
 
-def _steps(length, nx, J, cfl, gamma_dt, duration):
+def _steps(length, nx, J, cfl, gamma_dt, duration, fast=None):
     """Time steps of a run (config units: d, 1/gamma): duration / dt.
 
-    ``dt = min(cfl dx / v, gamma_dt / gamma, cfl dx / (gamma R))`` with
-    ``R ~ J / v`` the rolling layer at the pour point (:func:`stable_dt`).
+    Reference stepping: ``dt = min(cfl dx / v, gamma_dt / gamma, cfl dx / (gamma R))``
+    with ``R ~ J / v`` the rolling layer at the pour point (``kernel.stable_dt``).
+    Fast stepping (``fast = (fast_cfl, fast_uphill, cos2)``): the outflow and
+    uphill limits of ``kernel.fast_dt``, ``min(fast_cfl dx, fast_uphill dx / (J
+    cos2))``, times 0.75 (peaks of the surface halve some steps; measured mean
+    steps 0.66-0.91 of the limit).
     """
     dx = length / nx
-    dt = min(cfl * dx, gamma_dt, cfl * dx / max(J, 1e-300))
+    if fast is not None:
+        fast_cfl, fast_uphill, cos2 = fast
+        dt = 0.75 * min(fast_cfl * dx, fast_uphill * dx / max(J * cos2, 1e-300))
+    else:
+        dt = min(cfl * dx, gamma_dt, cfl * dx / max(J, 1e-300))
     return duration / dt
+
+
+def _fast(cfg):
+    """The fast-stepping limits of a silo config (for :func:`_steps`), or None."""
+    r = cfg["run"]
+    if r.get("stepping") != "fast":
+        return None
+    m = cfg["mixture"]
+    theta = math.radians(0.5 * (m["theta11"] + m["theta22"]))
+    cos2 = 1.0 if cfg["silo"]["small_angle"] else math.cos(theta) ** 2
+    return (r["fast_cfl"], r["fast_uphill"], cos2)
 
 
 def _sizes(nx, ny, frames, vtk):
@@ -540,7 +565,7 @@ def _estimate_silo(cfg):
     plan = _plan(cfg)
     out = _sizes(s["nx"], s["ny"], r["frames"], r["vtk"])
     out["steps"] = int(math.ceil(_steps(s["length"], s["nx"], f["J1"] + f["J2"], r["cfl"],
-                                        r["gamma_dt"], plan["duration"])))
+                                        r["gamma_dt"], plan["duration"], _fast(cfg))))
     return out
 
 
@@ -554,9 +579,9 @@ def _check_steps(cfg, area):
     L, nx, J = s["length"], s["nx"], f["J1"] + f["J2"]
 
     def steps(L=L, nx=nx, J=J, cfl=r["cfl"], gamma_dt=r["gamma_dt"], rise=r["rise"],
-              duration=r["duration"]):
+              duration=r["duration"], fast=_fast(cfg)):
         d = duration if duration is not None else (area + rise * L) / J
-        return _steps(L, nx, J, cfl, gamma_dt, d)
+        return _steps(L, nx, J, cfl, gamma_dt, d, fast)
 
     total = steps()
     if total <= LIMITS["steps"]:
@@ -573,6 +598,12 @@ def _check_steps(cfg, area):
     blame.append(("run.cfl", total / steps(cfl=max(r["cfl"], defaults["cfl"]))))
     blame.append(("run.gamma_dt", total / steps(gamma_dt=max(r["gamma_dt"],
                                                               defaults["gamma_dt"]))))
+    fast = _fast(cfg)
+    if fast is not None:
+        for i, name in ((0, "fast_cfl"), (1, "fast_uphill")):
+            usual = list(fast)
+            usual[i] = max(fast[i], SCHEMA["run"][name][1])
+            blame.append((f"run.{name}", total / steps(fast=tuple(usual))))
     key = max(blame, key=lambda kv: kv[1])[0]
     section, name = key.split(".")
     raise ConfigError(f"{key} = {quote(cfg[section][name])}: the run would take about "
@@ -617,7 +648,11 @@ def _resolve_silo(cfg, base_dir=None):
                f"must lie in [0, {lim['checkpoint_seconds']:g}]"),
               ("run.cfl", 0 < r["cfl"] <= 0.5, "must lie in (0, 0.5]"),
               ("run.gamma_dt", 0 < r["gamma_dt"] <= 0.5, "must lie in (0, 0.5]"),
-              ("run.backend", r["backend"] in ("numba", "fipy"), "must be 'numba' or 'fipy'")]
+              ("run.backend", r["backend"] in ("numba", "fipy"), "must be 'numba' or 'fipy'"),
+              ("run.stepping", r["stepping"] in ("fast", "reference"),
+               "must be 'fast' or 'reference'"),
+              ("run.fast_cfl", 0 < r["fast_cfl"] <= 1, "must lie in (0, 1]"),
+              ("run.fast_uphill", 0 < r["fast_uphill"] <= 1, "must lie in (0, 1]")]
     for key, ok, why in checks:
         if not ok:
             section, name = key.split(".")
@@ -704,7 +739,8 @@ def build(cfg):
                 feed=(f["J1"] * mix.v * d, f["J2"] * mix.v * d), initial=initial,
                 heap_angle=s["heap_angle"], surface_layer=s["surface_layer"] * d,
                 small_angle=s["small_angle"], floor=plan["floor"] * d, backend=r["backend"],
-                cfl=r["cfl"], gamma_dt=r["gamma_dt"])
+                cfl=r["cfl"], gamma_dt=r["gamma_dt"], stepping=r["stepping"],
+                fast_cfl=r["fast_cfl"], fast_uphill=r["fast_uphill"])
     until = plan["duration"] / mix.gamma
     return silo, dict(until=until, every=until / r["frames"], grain_size=d, gamma=mix.gamma)
 
@@ -793,6 +829,8 @@ DRUM_SCHEMA = {
         **_RUN_COMMON,
     },
 }
+DRUM_SCHEMA["run"]["cfl"] = (float, 0.2, "convection CFL number v dt/ds, in (0, 0.5]")
+DRUM_SCHEMA["run"]["gamma_dt"] = (float, 0.1, "largest gamma dt, in (0, 0.5]")
 DRUM_SCHEMA["run"]["duration"] = (float, None, "1/gamma: simulated time to run (overrides "
                                                "rotations)")
 
@@ -907,7 +945,10 @@ _CYL = {
     },
 }
 CYLINDER_SCHEMA = {"mixture": SCHEMA["mixture"], "cylinder": _CYL["cylinder"],
-                   "feed": _CYL["feed"], "run": SCHEMA["run"]}
+                   "feed": _CYL["feed"],
+                   # the cylinder steps with the reference (explicit) scheme only
+                   "run": {k: v for k, v in SCHEMA["run"].items()
+                           if k not in ("stepping", "fast_cfl", "fast_uphill")}}
 
 
 def _estimate_cylinder(cfg):

@@ -9,11 +9,28 @@ Each step (explicit; docs/model.md, section 6):
 3. the surface flow advances R_1, R_2 (convection downhill, exchange, influx
    at the pour point) and h by the settled exchange.
 
-The step obeys the convection CFL number, the exchange rates (``rate dt <=
-gamma_dt``, rate at least gamma) and the uphill motion of the surface (:func:`~fipy_granular.surface.kernel.stable_dt`), and lands
-exactly on the times at which output is due.  Steps 1 and 2 and the step
-size are one compiled function (``_begin_step``) that both backends call;
-they differ only in step 3: ``backend="numba"`` runs the whole loop compiled
+Two steppings share this sequence and differ only in how step 1 turns rates
+into the volumes of step 2, and in the step size:
+
+- ``stepping="reference"`` (the scheme as it was, bit for bit): explicit
+  rates, ``q = Gamma dt``; the step obeys the convection CFL number, the
+  exchange rates (``rate dt <= gamma_dt``, rate at least gamma) and the
+  uphill motion of the surface
+  (:func:`~fipy_granular.surface.kernel.stable_dt`).
+- ``stepping="fast"`` (default): the exchange is integrated exactly over the
+  step with theta, phi and the percolation screening frozen and the
+  convection a constant source (exponential Euler,
+  :func:`~fipy_granular.surface.kernel.exact_exchange`), so no limit comes
+  from the exchange rates and the steady states are those of the explicit
+  scheme; the step obeys the outflow CFL ``v n dt/dx <= fast_cfl <= 1`` (n
+  outflow faces of a cell) and the uphill motion of the surface
+  ``gamma R cos^2(theta) dt/dx <= fast_uphill``
+  (:func:`~fipy_granular.surface.kernel.fast_dt`).
+
+Either way the step lands exactly on the times at which output is due.
+Steps 1 and 2 and the step size are one compiled function
+(``_begin_step``) that both backends call; they differ only in step 3:
+``backend="numba"`` runs the whole loop compiled
 (:func:`~fipy_granular.surface.kernel.update_surface`); ``backend="fipy"``
 advances the conservation laws with FiPy terms
 (:class:`~fipy_granular.surface.fipy_flow.FipySurface`) - the same
@@ -31,10 +48,10 @@ import numpy as np
 from numba import njit
 
 from .deposit import Deposit, exchange_all, surface_composition
-from .errors import CheckpointError, ParameterError, SimulationError
+from .errors import CheckpointError, ParameterError, SimulationError, quote
 from .mixture import Mixture, _check_finite, _check_positive
-from .surface.kernel import (downhill_angle, exchange_rates, face_directions, land_on,
-                             stable_dt, update_surface)
+from .surface.kernel import (downhill_angle, exact_exchange, exchange_rates, face_directions,
+                             fast_dt, land_on, stable_dt, update_surface)
 
 __all__ = ["Silo", "SimulationError", "fill_duration"]
 
@@ -45,7 +62,7 @@ _THETA_MAX = 0.5 * math.pi
 @njit(cache=True)
 def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, top,
                 table, lam, dx, v, gamma, cfl, gamma_dt, dt_max, small_angle, layer_volume,
-                t, t_end, theta, phi1, G1, G2, q1, q2):
+                t, t_end, theta, phi1, G1, G2, q1, q2, fast, cfl_uphill, J1, J2):
     """Everything of a step but the update: angle, composition, rates, step size, settling.
 
     The one step sequence of both backends (they differ only in the update
@@ -54,6 +71,12 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
     percolation), the stable step landing on ``t_end``, and the settling of
     the exchanged volumes with the deposit (which may lay or pick up less
     than proposed).  On return ``G1, G2`` hold the rates actually carried out.
+    With ``fast`` the volumes are those of the exchange integrated exactly
+    over the step (:func:`~fipy_granular.surface.kernel.exact_exchange`) and
+    the step that of :func:`~fipy_granular.surface.kernel.fast_dt` (``cfl``
+    is then the outflow CFL, ``cfl_uphill`` the uphill limit; ``gamma_dt``
+    is not used); without, the explicit rates and the step of
+    :func:`~fipy_granular.surface.kernel.stable_dt`, bit for bit as before.
 
     Returns
     -------
@@ -64,11 +87,18 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
     n = h.shape[0]
     downhill_angle(h, dx, small_angle, theta)
     surface_composition(layer1, layer2, R1, R2, phi1)
-    fastest = exchange_rates(theta, phi1, R1, R2, table, _THETA_MAX, lam, G1, G2)
-    dt = land_on(t, min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt, fastest), dt_max), t_end)
-    for i in range(n):
-        q1[i] = G1[i] * dt * dx
-        q2[i] = G2[i] * dt * dx
+    if fast:
+        dt = land_on(t, min(fast_dt(h, R1, R2, dx, v, gamma, cfl, cfl_uphill, small_angle),
+                            dt_max), t_end)
+        exact_exchange(h, theta, phi1, R1, R2, table, _THETA_MAX, lam, dt, dx, v, J1, J2,
+                       q1, q2)
+    else:
+        fastest = exchange_rates(theta, phi1, R1, R2, table, _THETA_MAX, lam, G1, G2)
+        dt = land_on(t, min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt, fastest), dt_max),
+                     t_end)
+        for i in range(n):
+            q1[i] = G1[i] * dt * dx
+            q2[i] = G2[i] * dt * dx
     bad = exchange_all(q1, q2, t + dt, layer_volume, layer1, layer2, layert,
                        vol1, vol2, tsum, cap, colvol, top, G1, G2)
     for i in range(n):
@@ -91,7 +121,7 @@ def _end_step(h, R1, R2, t, dt, t_end):
 @njit(cache=True)
 def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, top,
              table, lam, dx, v, gamma, J1, J2, cfl, gamma_dt, dt_max, small_angle,
-             layer_volume, t, t_end, max_steps):
+             layer_volume, t, t_end, max_steps, fast, cfl_uphill):
     """Compiled loop: step from t until t_end or max_steps; returns (t, steps, status, where)."""
     n = h.shape[0]
     theta = np.empty(n)
@@ -105,7 +135,8 @@ def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, t
     while t < t_end and steps < max_steps:
         dt, bad = _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol,
                               top, table, lam, dx, v, gamma, cfl, gamma_dt, dt_max, small_angle,
-                              layer_volume, t, t_end, theta, phi1, G1, G2, q1, q2)
+                              layer_volume, t, t_end, theta, phi1, G1, G2, q1, q2,
+                              fast, cfl_uphill, J1, J2)
         if bad >= 0:
             return t, steps, FULL, bad
         update_surface(h, R1, R2, G1, G2, dt, dx, v, J1, J2, work)
@@ -195,14 +226,28 @@ class Silo:
     floor : array_like or callable, optional
         Floor height at the cell centres (or a function of x); default flat.
     backend : {"numba", "fipy"}
-    cfl, gamma_dt, dt_max : float
-        Step control: ``v dt/dx <= cfl``, ``max(gamma, |M_aa|) dt <= gamma_dt``,
-        ``gamma R dt/dx <= cfl``, ``dt <= dt_max``.
+    cfl, gamma_dt : float
+        Step control of ``stepping="reference"``: ``v dt/dx <= cfl``,
+        ``max(gamma, |M_aa|) dt <= gamma_dt``, ``gamma R dt/dx <= cfl``.
+    dt_max : float, optional
+        ``dt <= dt_max`` (both steppings).
+    stepping : {"fast", "reference"}
+        ``"fast"``: exact exchange over a step, steps limited by the
+        outflow CFL and the uphill motion of the surface (about 4 to 10
+        times longer steps); ``"reference"``: the explicit scheme as it was.
+    fast_cfl, fast_uphill : float
+        Step control of ``stepping="fast"``, both in (0, 1]: ``v n dt/dx
+        <= fast_cfl`` with n the outflow faces of a cell holding grains (2
+        at a peak of the surface: no cell sends out more than it holds), and
+        ``gamma R cos^2(theta) dt/dx <= fast_uphill`` (the surface moves
+        uphill at ``gamma R d(theta)/d(h_x)``, upwinded: stable up to 1;
+        ``cos^2`` is 1 with ``small_angle``).
     """
 
     def __init__(self, mixture, length, nx, height, ny, feed=(0.5, 0.5), initial="empty",
                  heap_angle=None, surface_layer=None, small_angle=False, floor=None,
-                 backend="numba", cfl=0.2, gamma_dt=0.1, dt_max=None):
+                 backend="numba", cfl=0.2, gamma_dt=0.1, dt_max=None, stepping="fast",
+                 fast_cfl=1.0, fast_uphill=0.8):
         if not isinstance(mixture, Mixture):
             raise ParameterError(f"mixture = {mixture!r}: must be a fipy_granular.Mixture")
         self.mixture = mixture
@@ -228,6 +273,19 @@ class Silo:
         if self.gamma_dt > 0.5:
             raise ParameterError(f"gamma_dt = {gamma_dt!r}: must be <= 0.5")
         self.dt_max = math.inf if dt_max is None else _check_positive("dt_max", dt_max)
+        if stepping not in ("fast", "reference"):
+            raise ParameterError(f"stepping = {quote(stepping)}: must be 'fast' or 'reference'")
+        self.stepping = stepping
+        self._fast = stepping == "fast"
+        self.fast_cfl = _check_positive("fast_cfl", fast_cfl)
+        if self.fast_cfl > 1.0:
+            raise ParameterError(f"fast_cfl = {quote(fast_cfl)}: must be <= 1 (a cell cannot "
+                                 "send out more than it holds)")
+        self.fast_uphill = _check_positive("fast_uphill", fast_uphill)
+        if self.fast_uphill > 1.0:
+            raise ParameterError(f"fast_uphill = {quote(fast_uphill)}: must be <= 1 (upwind "
+                                 "motion of the surface)")
+        self._cfl = self.fast_cfl if self._fast else self.cfl
         if backend not in ("numba", "fipy"):
             raise ParameterError(f"backend = {backend!r}: must be 'numba' or 'fipy'")
         self.backend = backend
@@ -363,8 +421,9 @@ class Silo:
         mix = self.mixture
         t, steps, status, where = _advance(
             self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam, self.dx, mix.v,
-            mix.gamma, self.feed[0], self.feed[1], self.cfl, self.gamma_dt, self.dt_max,
-            self.small_angle, d.layer_volume, self.t, t_end, max_steps)
+            mix.gamma, self.feed[0], self.feed[1], self._cfl, self.gamma_dt, self.dt_max,
+            self.small_angle, d.layer_volume, self.t, t_end, max_steps, self._fast,
+            self.fast_uphill)
         self.t = t
         self.steps += steps
         self._raise_on(status, where)
@@ -376,9 +435,11 @@ class Silo:
                                   f"{self.height:g}) in column {where} at t = {self.t:.6g}: "
                                   "give a larger height")
         if status == BROKEN:
+            knobs = (f"fast_cfl (now {self.fast_cfl:g}) or fast_uphill (now "
+                     f"{self.fast_uphill:g})" if self._fast else
+                     f"cfl (now {self.cfl:g}) or gamma_dt (now {self.gamma_dt:g})")
             raise SimulationError(f"the state turned non-finite or negative in cell {where} at "
-                                  f"t = {self.t:.6g} (step {self.steps}): lower cfl (now "
-                                  f"{self.cfl:g}) or gamma_dt (now {self.gamma_dt:g})")
+                                  f"t = {self.t:.6g} (step {self.steps}): lower {knobs}")
 
     def _advance_fipy(self, t_end, max_steps):
         from .surface.fipy_flow import FipySurface
@@ -391,9 +452,10 @@ class Silo:
         steps = 0
         while self.t < t_end and steps < max_steps:
             dt, bad = _begin_step(self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam,
-                                  self.dx, mix.v, mix.gamma, self.cfl, self.gamma_dt,
+                                  self.dx, mix.v, mix.gamma, self._cfl, self.gamma_dt,
                                   self.dt_max, self.small_angle, d.layer_volume, self.t, t_end,
-                                  theta, phi1, G1, G2, q1, q2)
+                                  theta, phi1, G1, G2, q1, q2, self._fast, self.fast_uphill,
+                                  self.feed[0], self.feed[1])
             if bad >= 0:
                 self._raise_on(FULL, bad)
             face_directions(self.h, dirs)

@@ -158,7 +158,8 @@ def test_checkpoint_of_another_config_or_version_is_refused(tmp_path, small_conf
 def test_blow_up_stops_with_advice_and_keeps_a_good_checkpoint(tmp_path):
     path = tmp_path / "wild.toml"
     # the largest steps the schema allows: a peak cell can lose more than it holds
-    path.write_text(SMALL.replace("frames = 5", "frames = 5\ncfl = 0.5\ngamma_dt = 0.5"))
+    path.write_text(SMALL.replace("frames = 5", "frames = 5\nstepping = \"reference\"\n"
+                                                "cfl = 0.5\ngamma_dt = 0.5"))
     out = tmp_path / "out"
     res = cli("run", str(path), "--output", str(out), "--quiet")
     assert res.returncode == 1

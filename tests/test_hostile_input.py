@@ -96,6 +96,18 @@ def test_frames_cap_is_said():
     ({"feed": {"J1": 1e-5, "J2": 0.0}}, "feed.J1 = 1e-05"),
 ])
 def test_runs_of_too_many_steps_are_refused_naming_the_key(raw, key):
+    """The explicit (reference) stepping, whose steps cfl and gamma_dt limit."""
+    raw = {**raw, "run": {**raw.get("run", {}), "stepping": "reference"}}
+    msg = refused(lambda: cfgmod.resolve(raw), key)
+    assert "time steps" in msg and "2e+09" in msg
+
+
+@pytest.mark.parametrize("raw,key", [
+    ({"run": {"duration": 1e10}}, "run.duration = 10000000000.0"),
+    ({"run": {"fast_cfl": 1e-9}}, "run.fast_cfl = 1e-09"),
+    ({"feed": {"J1": 1e-5, "J2": 0.0}}, "feed.J1 = 1e-05"),
+])
+def test_fast_runs_of_too_many_steps_are_refused_too(raw, key):
     msg = refused(lambda: cfgmod.resolve(raw), key)
     assert "time steps" in msg and "2e+09" in msg
 

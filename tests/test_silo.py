@@ -30,7 +30,7 @@ def test_each_species_is_conserved_at_every_frame(name, initial):
 
 def test_fipy_formulation_equals_compiled_kernel():
     """Same steps, same discretisation: FiPy terms and the numba loop agree to round-off."""
-    kw = dict(feed=(0.5, 0.5), initial="heap", heap_angle=38.0)
+    kw = dict(feed=(0.5, 0.5), initial="heap", heap_angle=38.0, stepping="reference")
     a = Silo(presets.stratification(), 30.0, 60, 50.0, 50, **kw)
     b = Silo(presets.stratification(), 30.0, 60, 50.0, 50, backend="fipy", **kw)
     a.advance(25.0)
@@ -113,9 +113,11 @@ def test_no_spike_at_the_wall_as_the_mesh_is_refined():
 
 
 def test_time_step_follows_the_exchange_rates():
-    """Collision rates 60 times gamma: the step shrinks to keep rate dt <= 0.1, no blow-up."""
+    """Reference stepping, collision rates 60 times gamma: the step shrinks to keep
+    rate dt <= 0.1, no blow-up (fast stepping integrates the exchange exactly instead:
+    tests/test_stepping.py)."""
     mix = presets.stratification(x0=60.0)
-    silo = Silo(mix, 30.0, 60, 60.0, 60)
+    silo = Silo(mix, 30.0, 60, 60.0, 60, stepping="reference")
     silo.advance(5.0)
     assert silo.steps >= 0.9 * 5.0 * 60.0 / 0.1
     assert abs(silo.mass_balance()["species1"]["relative_residual"]) < 1e-10

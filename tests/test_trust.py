@@ -337,3 +337,17 @@ def test_sweeps_refuse_foreign_directories_and_a_second_sweep(tmp_path):
     with OutputDirectory(own, "new", kind="sweep"):  # a live sweep holds the directory
         with pytest.raises(OutputError, match="in use"):
             sweep(spec, output=own, workers=1, progress=False)
+
+
+def test_the_closing_line_of_runs_and_resumes_without_quiet(tmp_path, small, capsys):
+    """What a user sees without --quiet: the done line, for a new run and for a resume."""
+    out = tmp_path / "out"
+    assert main(["run", str(small), "-o", str(out)]) == 0
+    done = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("done:")]
+    assert len(done) == 1 and "layer pairs at x = 15 d" in done[0] and str(out) in done[0]
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    (out / "metrics.json").unlink()
+    from fipy_granular.io import save_checkpoint
+    save_checkpoint(out / "checkpoint.npz", state, dict(meta, complete=False))
+    assert main(["run", "--resume", str(out)]) == 0
+    assert "done:" in capsys.readouterr().out

@@ -17,6 +17,13 @@ compiled loop and by the FiPy formulation in :mod:`.fipy_flow`:
   speed ``gamma R``; docs/model.md, section 6.4).  Wall and pour point see a
   zero slope beyond the domain.  ``theta = arctan`` of it, or the tangent
   itself in the small-angle option.
+
+Two time integrations of the exchange use this discretisation (the update,
+:func:`update_surface`, is the same): the explicit rates of
+:func:`exchange_rates` with the step of :func:`stable_dt` (``stepping =
+"reference"``), and the exact integration over a step of the linear
+exchange with theta, phi and e frozen (:func:`exact_exchange`, exponential
+Euler) with the step of :func:`fast_dt` (``stepping = "fast"``).
 """
 
 import math
@@ -25,7 +32,8 @@ import numpy as np
 from numba import njit
 
 __all__ = ["downhill_angle", "exchange_rates", "face_directions", "update_surface",
-           "stable_dt", "land_on"]
+           "stable_dt", "land_on", "phi_functions", "exponential_step", "fast_dt",
+           "exact_exchange"]
 
 
 @njit(cache=True)
@@ -153,3 +161,191 @@ def land_on(t, dt, t_end):
     if t + 1.5 * dt > t_end:
         return 0.5 * (t_end - t)
     return dt
+
+
+# --------------------------------------------------------------------------
+# "fast" stepping: the exchange integrated exactly over a step
+# --------------------------------------------------------------------------
+
+_MARGIN = 1e-6  # fast_dt: fraction of the outflow limit given up against round-off
+_KEEP = 1e-3  # exact_exchange: fraction of the convected content never captured in a step
+
+
+@njit(cache=True)
+def phi_functions(z):
+    """``phi_1(z) = (e^z - 1) / z`` and ``phi_2(z) = (e^z - 1 - z) / z^2``, to round-off.
+
+    Series below ``|z| = 0.01`` (truncation below 1e-16), ``expm1``
+    otherwise (relative cancellation in ``phi_2`` below 1e-13).
+    """
+    if abs(z) < 1e-2:
+        p1 = 1.0 + z * (0.5 + z * (1.0 / 6.0 + z * (1.0 / 24.0 + z * (1.0 / 120.0
+                                                                       + z / 720.0))))
+        p2 = 0.5 + z * (1.0 / 6.0 + z * (1.0 / 24.0 + z * (1.0 / 120.0 + z * (1.0 / 720.0
+                                                                              + z / 5040.0))))
+        return p1, p2
+    em = math.expm1(z)
+    return em / z, (em - z) / (z * z)
+
+
+@njit(cache=True, inline="always")
+def _phi1(z):
+    """``phi_1`` alone (as :func:`phi_functions`, one division fewer)."""
+    if abs(z) < 1e-2:
+        return 1.0 + z * (0.5 + z * (1.0 / 6.0 + z * (1.0 / 24.0 + z * (1.0 / 120.0
+                                                                        + z / 720.0))))
+    return math.expm1(z) / z
+
+
+@njit(cache=True)
+def exponential_step(a11, a12, a21, a22, y1, y2, dt):
+    """``dt phi_1(A dt) y`` for a 2x2 matrix A with ``a12 a21 >= 0`` (real eigenvalues).
+
+    The exact change over ``dt`` of ``dR/dt = A R + S`` from ``R_0`` is this
+    with ``y = A R_0 + S`` (exponential Euler, exact for constant A and S).
+    ``f(Z) = f(l_2) I + f[l_1, l_2] (Z - l_2 I)`` with the eigenvalues
+    ``l_1 >= l_2`` of ``Z = A dt`` and the divided difference ``f[l_1, l_2]``
+    (``f'`` at the mean when they are within 1e-5: error below 1e-10).
+    """
+    z11 = a11 * dt
+    z12 = a12 * dt
+    z21 = a21 * dt
+    z22 = a22 * dt
+    half = 0.5 * (z11 - z22)
+    root = math.sqrt(half * half + max(z12 * z21, 0.0))
+    mean = 0.5 * (z11 + z22)
+    l1 = mean + root
+    l2 = mean - root
+    f2 = _phi1(l2)
+    if 2.0 * root > 1e-5:
+        dd = (_phi1(l1) - f2) / (l1 - l2)
+    else:
+        p1, p2 = phi_functions(mean)
+        dd = p1 - p2  # phi_1' = phi_1 - phi_2
+    zy1 = z11 * y1 + z12 * y2 - l2 * y1
+    zy2 = z21 * y1 + z22 * y2 - l2 * y2
+    return dt * (f2 * y1 + dd * zy1), dt * (f2 * y2 + dd * zy2)
+
+
+@njit(cache=True)
+def fast_dt(h, R1, R2, dx, v, gamma, cfl, cfl_uphill, small_angle=False):
+    """Largest step of the exact-exchange scheme: outflow CFL and uphill motion of h.
+
+    A cell that holds rolling grains must not send out more than it holds:
+    ``v n dt / dx <= cfl`` with n its outflow faces (2 at a peak of the
+    surface, else 1; :func:`update_surface`), ``cfl <= 1``.  The exchange
+    moves the surface uphill at speed ``gamma R dtheta/ds`` (s = dh/dx;
+    docs/model.md, section 6.4), upwinded: ``gamma R cos^2(theta) dt / dx
+    <= cfl_uphill`` in every cell (``dtheta/ds = cos^2 theta`` for theta =
+    arctan s, 1 with ``small_angle``), the Courant limit of first-order
+    upwind advection, ``cfl_uphill <= 1``.  No limit
+    from the exchange rates: the exchange is integrated exactly
+    (:func:`exact_exchange`).  The step is ``1 - 1e-6`` of the limit, so
+    that at ``cfl = 1`` a draining cell keeps ``1e-6`` of its content and
+    round-off cannot turn it negative.
+    """
+    n = h.shape[0]
+    speed = 0.0
+    nout = 1
+    for i in range(n):
+        r = R1[i] + R2[i]
+        if r <= 0.0:
+            continue
+        sl = (h[i] - h[i - 1]) / dx if i > 0 else 0.0
+        sr = (h[i + 1] - h[i]) / dx if i < n - 1 else 0.0
+        if i > 0 and i < n - 1 and sl >= 0.0 and sr < 0.0:
+            nout = 2
+        if small_angle:
+            c = r
+        else:
+            t = max(sl, -sr, 0.0)
+            c = r / (1.0 + t * t)
+        if c > speed:
+            speed = c
+    dt = cfl * dx / (v * nout)
+    if speed > 0.0:
+        dt = min(dt, cfl_uphill * dx / (gamma * speed))
+    return dt * (1.0 - _MARGIN)
+
+
+@njit(cache=True)
+def exact_exchange(h, theta, phi1, R1, R2, table, theta_max, lam, dt, dx, v, J1, J2, q1, q2):
+    """Volumes ``q_a`` exchanged over a step (static to rolling), exact for the frozen flow.
+
+    Over the step, theta, phi and the percolation screening ``e = exp(-lambda
+    R_1/R)`` are frozen (at their values at the start), so that ``Gamma =
+    A R`` is linear in R (eq. canonical, ``A = M`` with its second column
+    times e), and the convection of eq. dot_R is the constant source S of
+    the upwind fluxes of :func:`update_surface` (old h and R, influx at the
+    pour cell).  ``dR/dt = A R + S`` is then integrated exactly
+    (:func:`exponential_step`); ``q_a = (R_a(dt) - R_a(0) - dt S_a) dx`` is
+    the exchanged volume, cut so that no species is captured beyond
+    ``1 - 1e-3`` of what the cell holds after convection (``R_a(dt) > 0``,
+    against round-off; only the toe of a heap, where the rolling layer
+    drains completely, meets the cut).  Conservation is exact whatever the
+    cut: the surface flow applies the volumes the deposit settles
+    (docs/model.md, section 6.7).  At a steady state (``A R + S = 0``)
+    nothing changes: the scheme has the steady states of the explicit one
+    (docs/model.md, section 6.5, and section 4 for the steady filling).
+    Theta is the upwinded downhill angle of docs/model.md, section 6.4.
+    Returns nothing; fills q1, q2.
+    """
+    n = theta.shape[0]
+    m = table.shape[1]
+    step = theta_max / (m - 1)
+    inv_dx = 1.0 / dx
+    for i in range(n):
+        # convection source (as update_surface): faces i (left) and i+1 (right)
+        s1 = 0.0
+        s2 = 0.0
+        if i > 0:  # face i, flux towards -x leaves cell i, towards +x enters it
+            if h[i] >= h[i - 1]:
+                s1 -= v * R1[i]
+                s2 -= v * R2[i]
+            else:
+                s1 += v * R1[i - 1]
+                s2 += v * R2[i - 1]
+        if i < n - 1:  # face i+1
+            if h[i + 1] >= h[i]:
+                s1 += v * R1[i + 1]
+                s2 += v * R2[i + 1]
+            else:
+                s1 -= v * R1[i]
+                s2 -= v * R2[i]
+        else:
+            s1 += J1
+            s2 += J2
+        s1 *= inv_dx
+        s2 *= inv_dx
+        r1 = R1[i]
+        r2 = R2[i]
+        if r1 == 0.0 and r2 == 0.0 and s1 == 0.0 and s2 == 0.0:
+            q1[i] = 0.0  # nothing rolls here or arrives: nothing to exchange
+            q2[i] = 0.0
+            continue
+        pos = min(max(theta[i], 0.0), theta_max) / step
+        k = min(int(pos), m - 2)
+        w = pos - k
+        d1 = table[0, k] * (1.0 - w) + table[0, k + 1] * w
+        x1 = table[1, k] * (1.0 - w) + table[1, k + 1] * w
+        z1 = table[2, k] * (1.0 - w) + table[2, k + 1] * w
+        d2 = table[3, k] * (1.0 - w) + table[3, k + 1] * w
+        x2 = table[4, k] * (1.0 - w) + table[4, k + 1] * w
+        z2 = table[5, k] * (1.0 - w) + table[5, k + 1] * w
+        p1 = phi1[i]
+        p2 = 1.0 - p1
+        r = r1 + r2
+        e = math.exp(-lam * r1 / r) if (lam > 0.0 and r > 0.0) else 1.0
+        a11 = d1 * p1 - z1 * p2
+        a12 = x2 * p1 * e
+        a21 = x1 * p2
+        a22 = (d2 * p2 - z2 * p1) * e
+        dr1, dr2 = exponential_step(a11, a12, a21, a22, a11 * r1 + a12 * r2 + s1,
+                                    a21 * r1 + a22 * r2 + s2, dt)
+        # capture at most (1 - 1e-3) of what convection leaves (r + dt s >= 1e-6 r by
+        # fast_dt): the remainder, >= 1e-9 of the terms of the update, outweighs its
+        # round-off, so R stays >= 0 exactly (checkpoints require it)
+        dr1 = max(dr1, -r1 + _KEEP * (r1 + dt * s1))
+        dr2 = max(dr2, -r2 + _KEEP * (r2 + dt * s2))
+        q1[i] = (dr1 - dt * s1) * dx
+        q2[i] = (dr2 - dt * s2) * dx
