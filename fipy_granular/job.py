@@ -71,6 +71,7 @@ class _Progress:
         self.start = time.monotonic()
         self.t_start = t_start
         self.last_log = self.start
+        self.finished = False
         if not quiet and self.stream.isatty():
             try:
                 from tqdm import tqdm
@@ -111,7 +112,10 @@ class _Progress:
             self.bar.refresh()
             return
         now = time.monotonic()
+        if done >= 1.0 and self.finished:
+            return  # the closing line once
         if now - self.last_log >= _LOG_SECONDS or done >= 1.0:
+            self.finished = done >= 1.0
             print(f"[fipy-granular] t = {silo.t * self.gamma:.1f}/{self.until * self.gamma:.1f} "
                   f"({100 * done:.0f}%), {text}, {silo.steps} steps, "
                   f"{self.elapsed:.0f} s elapsed, ~{eta_text} left", file=self.stream,
