@@ -118,6 +118,12 @@ SCHEMA = {
         "frames": (int, 40, "number of output frames (ParaView series, checkpoints), 1 to "
                             f"{LIMITS['frames']}"),
         "vtk": (bool, True, "write the ParaView series"),
+        "output": (str, "vtk", "the 2-D silo's series: 'vtk' (.pvd of .vti/.vtp) or 'xdmf' "
+                               "(one XDMF + HDF5 series of the deposit; for large runs)"),
+        "precision": (str, "float64", "'float64' or 'float32' for the arrays of the frames "
+                                      "meant for viewing (checkpoints are always exact)"),
+        "fields": (str, "all", "'all' cell arrays of the deposit in each frame, or 'lab': "
+                               "phi1, fill, t_laid only (a third of the size)"),
         "pictures": (bool, True, "write deposit.png and profiles.png at the end"),
         "checkpoint_seconds": (float, 30.0, "wall-clock seconds between checkpoints (taken at "
                                             "frames; 0: at every frame), <= 1e7"),
@@ -564,6 +570,12 @@ def _estimate_silo(cfg):
     s, f, r = cfg["silo"], cfg["feed"], cfg["run"]
     plan = _plan(cfg)
     out = _sizes(s["nx"], s["ny"], r["frames"], r["vtk"])
+    # a frame: 7 float64 cell arrays (compressed, an upper bound), fewer and smaller on request
+    arrays = 3 if r["fields"] == "lab" else 7
+    width = 4 if r["precision"] == "float32" else 8
+    frame = arrays * width * s["nx"] * s["ny"] + 7 * 8 * s["nx"] + 4096
+    out["disk_bytes"] += (r["frames"] + 1) * (frame - out["frame_bytes"]) if r["vtk"] else 0
+    out["frame_bytes"] = frame
     out["steps"] = int(math.ceil(_steps(s["length"], s["nx"], f["J1"] + f["J2"], r["cfl"],
                                         r["gamma_dt"], plan["duration"], _fast(cfg))))
     return out
@@ -652,7 +664,11 @@ def _resolve_silo(cfg, base_dir=None):
               ("run.stepping", r["stepping"] in ("fast", "reference"),
                "must be 'fast' or 'reference'"),
               ("run.fast_cfl", 0 < r["fast_cfl"] <= 1, "must lie in (0, 1]"),
-              ("run.fast_uphill", 0 < r["fast_uphill"] <= 1, "must lie in (0, 1]")]
+              ("run.fast_uphill", 0 < r["fast_uphill"] <= 1, "must lie in (0, 1]"),
+              ("run.output", r["output"] in ("vtk", "xdmf"), "must be 'vtk' or 'xdmf'"),
+              ("run.precision", r["precision"] in ("float64", "float32"),
+               "must be 'float64' or 'float32'"),
+              ("run.fields", r["fields"] in ("all", "lab"), "must be 'all' or 'lab'")]
     for key, ok, why in checks:
         if not ok:
             section, name = key.split(".")
@@ -948,7 +964,8 @@ CYLINDER_SCHEMA = {"mixture": SCHEMA["mixture"], "cylinder": _CYL["cylinder"],
                    "feed": _CYL["feed"],
                    # the cylinder steps with the reference (explicit) scheme only
                    "run": {k: v for k, v in SCHEMA["run"].items()
-                           if k not in ("stepping", "fast_cfl", "fast_uphill")}}
+                           if k not in ("stepping", "fast_cfl", "fast_uphill", "output",
+                                        "precision", "fields")}}
 
 
 def _estimate_cylinder(cfg):

@@ -36,7 +36,7 @@ from .controller import Controller, frame_times
 from .errors import CheckpointError, ConfigError, SimulationError, WriteError
 from .io.checkpoint import load_checkpoint, save_checkpoint
 from .io.outdir import OutputDirectory
-from .io.vtk import VTKSeries, atomic_write_text
+from .io.vtk import atomic_write_text
 from .kinds import kind_of
 
 __all__ = ["run_job", "dry_run", "Interrupted", "metrics", "summarise", "CHECKPOINT_FORMAT"]
@@ -283,8 +283,8 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
                               elapsed0 + progress.elapsed, h_start))
 
     if cfg["run"]["vtk"]:
-        writer = VTKSeries(out, frames=frames)
-        ctl.add_frame_handler(lambda s, k: writer.write_datasets(s.t, kind.datasets(s)))
+        for write in kind.frame_writers(out, frames, cfg):
+            ctl.add_frame_handler(lambda s, k, write=write: write(s))
 
     def record(s, k):
         frames.append(s.t)

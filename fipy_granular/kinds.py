@@ -50,6 +50,27 @@ class Kind:
         from .io.vtk import silo_datasets
         return silo_datasets(model)
 
+    def frame_writers(self, out, frames, cfg):
+        """Handlers ``fn(model)`` that write one frame into ``out`` (``frames``: already written).
+
+        The silo honours ``run.output`` ("vtk": a ``.pvd`` series of ``.vti``/``.vtp``;
+        "xdmf": one XDMF + HDF5 series of the deposit, the surface line in VTK),
+        ``run.precision`` and ``run.fields``; other kinds write their VTK series.
+        """
+        from .io.vtk import VTKSeries, silo_datasets, surface_dataset
+        r = cfg["run"]
+        fields = None if r.get("fields", "all") == "all" else r["fields"]
+        precision = r.get("precision", "float64")
+        if r.get("output", "vtk") == "xdmf":
+            from .io.xdmf import XDMFSeries
+            deposit = XDMFSeries(out, frames=frames, precision=precision,
+                                 fields=fields or "all")
+            line = VTKSeries(out, frames=frames)
+            return [deposit.write_silo,
+                    lambda m: line.write_datasets(m.t, {"surface": surface_dataset(m)})]
+        series = VTKSeries(out, frames=frames)
+        return [lambda m: series.write_datasets(m.t, silo_datasets(m, precision, fields))]
+
     def frame_value(self, model):
         """A number recorded at each frame (the mean surface height), for the metrics."""
         return float(np.mean(model.h))
@@ -104,7 +125,16 @@ class Kind:
                 f"{lay['y_to']:.3g} d (swing >= {lay['min_swing']:g}): {lay['count']}")
 
 
-class DrumKind(Kind):
+class _VTKKind(Kind):
+    """A kind whose frames are one VTK series of :meth:`datasets`."""
+
+    def frame_writers(self, out, frames, cfg):
+        from .io.vtk import VTKSeries
+        series = VTKSeries(out, frames=frames)
+        return [lambda m: series.write_datasets(m.t, self.datasets(m))]
+
+
+class DrumKind(_VTKKind):
     """The thin rotating drum (:class:`~fipy_granular.drum.Drum`), config section ``[drum]``."""
 
     name = "drum"
@@ -174,7 +204,7 @@ class DrumKind(Kind):
                 f"{result['core_minus_rim']:.3f}")
 
 
-class CylinderKind(Kind):
+class CylinderKind(_VTKKind):
     """What a configured run needs of the cylindrical silo (:mod:`fipy_granular.kinds`).
 
     config section ``[cylinder]``.

@@ -351,3 +351,34 @@ def test_the_closing_line_of_runs_and_resumes_without_quiet(tmp_path, small, cap
     save_checkpoint(out / "checkpoint.npz", state, dict(meta, complete=False))
     assert main(["run", "--resume", str(out)]) == 0
     assert "done:" in capsys.readouterr().out
+
+
+def test_large_runs_write_one_small_xdmf_series_that_resumes_exactly(tmp_path):
+    """run.output = "xdmf", float32, the lab fields: a killed run resumes to the same index."""
+    from fipy_granular.io import read_series
+    cfg = tmp_path / "x.toml"
+    cfg.write_text(RESUME + 'output = "xdmf"\nprecision = "float32"\nfields = "lab"\n'
+                   'pictures = false\n')
+    ref, out = tmp_path / "ref", tmp_path / "out"
+    assert cli("run", str(cfg), "-o", str(ref), "--quiet").returncode == 0
+    proc = subprocess.Popen([sys.executable, "-m", "fipy_granular", "run", str(cfg), "-o",
+                             str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            if len(load_checkpoint(out / "checkpoint.npz")[1]["frames"]) >= 6:
+                break
+        except Exception:  # noqa: BLE001 - not written yet
+            pass
+        time.sleep(0.005)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert cli("run", "--resume", str(out), "--quiet").returncode == 0
+    assert (out / "deposit.xdmf").read_text() == (ref / "deposit.xdmf").read_text()
+    _, _, frames = read_series(out / "deposit.xdmf")
+    _, _, ref_frames = read_series(ref / "deposit.xdmf")
+    assert [t for t, _ in frames] == [t for t, _ in ref_frames] and len(frames) == 21
+    for (_, a), (_, b) in zip(frames, ref_frames):
+        assert a["phi1"].dtype == np.float32 and set(a) == {"phi1", "fill", "t_laid"}
+        np.testing.assert_array_equal(a["phi1"], b["phi1"])
+    assert not list(out.glob("deposit_*.vti"))

@@ -45,7 +45,8 @@ LOCK_NAME = ".fipy-granular.lock"
 #: the files of a run directory that an overwrite removes (``fnmatch`` patterns, top level only)
 RUN_PATTERNS = ("config.toml", "checkpoint.npz", "metrics.json", "error.txt", "*.png", "*.gif",
                 "deposit*.vti", "deposit*.vtp", "deposit*.vtu", "deposit*.vts", "deposit*.pvd",
-                "surface*.vtp", "surface*.pvd",
+                "surface*.vtp", "surface*.pvd", "deposit*.h5", "deposit*.xdmf",
+                "bed*.vts", "bed*.pvd", "silo3d.vtu",
                 ".*.tmp", ".*.tmp.npz", ".tmp_deposit*", ".tmp_surface*")
 
 #: the files of a sweep directory that an overwrite removes, besides its marked ``cases/*``
