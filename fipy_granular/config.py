@@ -108,6 +108,22 @@ SCHEMA = {
         "J1": (float, 0.5, f"v d: influx of species 1 at the pour point, <= {LIMITS['influx']:g}"),
         "J2": (float, 0.5, f"v d: influx of species 2 at the pour point, <= {LIMITS['influx']:g}; "
                            f"J1 + J2 >= {LIMITS['min_influx']:g}"),
+        "kind": (str, "constant", "the feed in time: 'constant' (J1, J2), 'square' (J1, J2 "
+                                  "for a fraction duty of each period, low times them "
+                                  "otherwise), 'sine' (J (1 + amplitude sin(2 pi (t/period "
+                                  "+ phase)))) or 'table' (times, J1s, J2s)"),
+        "period": (float, None, "1/gamma: period of a square or sine feed"),
+        "duty": (float, None, "square feed: high fraction of each period, in (0, 1] "
+                              "(default 0.5)"),
+        "low": (float, None, "square feed: the low feed as a factor of J1, J2, in [0, 1] "
+                             "(default 0)"),
+        "amplitude": (float, None, "sine feed: relative amplitude, in [0, 1]"),
+        "phase": (float, None, "square or sine feed: phase, a fraction of the period in [0, 1)"),
+        "times": (list, None, "table feed: 1/gamma, the rows' times from 0, increasing"),
+        "J1s": (list, None, "table feed: v d, J1 at the rows' times"),
+        "J2s": (list, None, "table feed: v d, J2 at the rows' times"),
+        "interpolation": (str, None, "table feed: 'step' (default) or 'linear'"),
+        "repeat": (bool, None, "table feed: repeat with the period of the last row's time"),
     },
     "run": {
         "rise": (float, 50.0, "grain sizes: pour until the surface has risen this much over a "
@@ -174,6 +190,10 @@ def _check_type(where, value, kind):
         if not math.isfinite(value):
             raise ConfigError(f"{where} = {quote(value)}: must be finite")
         return value
+    if kind is list:
+        if not isinstance(value, list) or not 1 <= len(value) <= 10000:
+            raise ConfigError(f"{where} = {quote(value)}: must be a list of 1 to 10000 numbers")
+        return [_check_type(f"{where}[{k}]", v, float) for k, v in enumerate(value)]
     if not isinstance(value, str):
         raise ConfigError(f"{where} = {quote(value)}: must be a string")
     return value
@@ -457,6 +477,53 @@ def geometry_floor(name, x_over_l, base_dir=None):
 
 
 # ------------------------------------------------------------------ plan and estimate
+_FEED_KEYS = {"constant": ("J1", "J2"), "square": ("J1", "J2", "period", "duty", "low", "phase"),
+              "sine": ("J1", "J2", "period", "amplitude", "phase"),
+              "table": ("times", "J1s", "J2s", "interpolation", "repeat")}
+
+
+def feed_schedule(cfg, flux=1.0, time=1.0):
+    """The feed of a resolved silo config as a schedule of :mod:`fipy_granular.feed`.
+
+    ``flux`` and ``time`` scale the config's units (v d and 1/gamma) to the
+    mixture's.
+    """
+    from . import feed
+    f = cfg["feed"]
+    kind = f["kind"]
+    args = {k: f[k] for k in _FEED_KEYS[kind] if f.get(k) is not None}
+    for k in ("J1", "J2"):
+        if k in args:
+            args[k] *= flux
+    for k in ("J1s", "J2s"):
+        if k in args:
+            args[k] = [j * flux for j in args[k]]
+    if "period" in args:
+        args["period"] *= time
+    if "times" in args:
+        args["times"] = [t * time for t in args["times"]]
+    try:
+        return feed.from_dict({"kind": kind, **args})
+    except ParameterError as exc:
+        raise ConfigError(f"feed.{' '.join(str(exc).split()).removeprefix('feed ')}") from None
+
+
+def _check_feed(cfg):
+    """The [feed] keys fit its kind; the schedule builds (ConfigError naming the key)."""
+    f = cfg["feed"]
+    if f["kind"] not in _FEED_KEYS:
+        raise ConfigError(f"feed.kind = {quote(f['kind'])}: must be one of "
+                          f"{', '.join(_FEED_KEYS)}")
+    used = set(_FEED_KEYS[f["kind"]]) | {"kind", "J1", "J2"}
+    for key, value in f.items():
+        if key not in used and value is not None and key not in ("J1", "J2"):
+            raise ConfigError(f"feed.{key} = {quote(value)}: not used by a feed of kind "
+                              f"{f['kind']!r} (its keys: {', '.join(_FEED_KEYS[f['kind']])})")
+    if f["kind"] in ("square", "sine") and f["period"] is None:
+        raise ConfigError(f"feed.period: missing (a {f['kind']} feed needs its period)")
+    return feed_schedule(cfg)
+
+
 def _plan(cfg, base_dir=None):
     """Derived numbers of a run (model units): floor, heap area, duration, height."""
     import numpy as np
@@ -472,7 +539,8 @@ def _plan(cfg, base_dir=None):
         initial = np.maximum(floor, floor[0] + math.tan(math.radians(ang)) * x * L)
     else:
         initial = floor
-    J = f["J1"] + f["J2"]
+    J = sum(feed_schedule(cfg).mean()) if f.get("kind", "constant") != "constant" \
+        else f["J1"] + f["J2"]
     area_to_heap = max(float(np.sum(heap_line - initial) * L / s["nx"]), 0.0)
     if r["duration"] is not None:
         duration = r["duration"]
@@ -673,7 +741,11 @@ def _resolve_silo(cfg, base_dir=None):
         if not ok:
             section, name = key.split(".")
             raise ConfigError(f"{key} = {quote(cfg[section][name])}: {why}")
-    J = f["J1"] + f["J2"]
+    schedule = _check_feed(cfg)
+    J = sum(schedule.mean()) if f["kind"] != "constant" else f["J1"] + f["J2"]
+    if f["kind"] != "constant" and J < lim["min_influx"]:
+        raise ConfigError(f"feed.kind = {quote(f['kind'])}: the mean feed {J:.3g} must be >= "
+                          f"{lim['min_influx']:g} v d (the fill would never end)")
     if J < lim["min_influx"]:
         key = "feed.J1" if f["J1"] > f["J2"] else "feed.J2"
         raise ConfigError(f"{key} = {quote(f[key[5:]])}: J1 + J2 = {J:.3g} must be >= "
@@ -752,7 +824,7 @@ def build(cfg):
     plan = _plan(cfg)
     initial = "heap" if s["initial"] == "heap" else "empty"
     silo = Silo(mix, s["length"] * d, s["nx"], s["height"] * d, s["ny"],
-                feed=(f["J1"] * mix.v * d, f["J2"] * mix.v * d), initial=initial,
+                feed=feed_schedule(cfg, flux=mix.v * d, time=1.0 / mix.gamma), initial=initial,
                 heap_angle=s["heap_angle"], surface_layer=s["surface_layer"] * d,
                 small_angle=s["small_angle"], floor=plan["floor"] * d, backend=r["backend"],
                 cfl=r["cfl"], gamma_dt=r["gamma_dt"], stepping=r["stepping"],

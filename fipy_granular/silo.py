@@ -49,6 +49,7 @@ from numba import njit
 
 from .deposit import Deposit, exchange_all, surface_composition
 from .errors import CheckpointError, ParameterError, SimulationError, quote
+from .feed import Constant, Sine, Table, as_schedule
 from .mixture import Mixture, _check_finite, _check_positive
 from .surface.kernel import (downhill_angle, exact_exchange, exchange_rates, face_directions,
                              fast_dt, land_on, stable_dt, update_surface)
@@ -57,12 +58,42 @@ __all__ = ["Silo", "SimulationError", "fill_duration"]
 
 OK, PAUSED, FULL, BROKEN = 0, 1, 2, 3
 _THETA_MAX = 0.5 * math.pi
+#: kinds of a feed piece in the compiled loop (see :func:`_step_rates`)
+FEED_CONSTANT, FEED_LINEAR, FEED_SINE = 0, 1, 2
+
+
+@njit(cache=True)
+def _step_rates(fp, t, dt, J):
+    """The influx poured over the step ``[t, t + dt]``: the schedule's exact mean over it.
+
+    ``fp = (kind, a1, a2, b1, b2, t_ref, amplitude, omega, phase)`` describes
+    the feed between two breakpoints: constant ``J_a = a_a``; linear
+    ``J_a = a_a + b_a (t - t_ref)`` (its mean is its value at mid-step); sine
+    ``J_a = a_a (1 + amplitude sin(omega t + phase))``, whose mean over the
+    step is ``a_a (1 + amplitude sin(omega t_mid + phase) sinc(omega dt/2))``.
+    So ``J dt`` is the exact integral of the schedule over the step (the
+    mass balance holds to round-off) and the influx is second order in dt.
+    """
+    kind = int(fp[0])
+    if kind == 0:
+        J[0] = fp[1]
+        J[1] = fp[2]
+    elif kind == 1:
+        tm = t + 0.5 * dt - fp[5]
+        J[0] = fp[1] + fp[3] * tm
+        J[1] = fp[2] + fp[4] * tm
+    else:
+        half = 0.5 * fp[7] * dt
+        sinc = math.sin(half) / half if half > 1e-8 else 1.0 - half * half / 6.0
+        m = 1.0 + fp[6] * math.sin(fp[7] * (t + 0.5 * dt) + fp[8]) * sinc
+        J[0] = fp[1] * m
+        J[1] = fp[2] * m
 
 
 @njit(cache=True)
 def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, top,
                 table, lam, dx, v, gamma, cfl, gamma_dt, dt_max, small_angle, layer_volume,
-                t, t_end, theta, phi1, G1, G2, q1, q2, fast, cfl_uphill, J1, J2):
+                t, t_end, theta, phi1, G1, G2, q1, q2, fast, cfl_uphill, fp, J):
     """Everything of a step but the update: angle, composition, rates, step size, settling.
 
     The one step sequence of both backends (they differ only in the update
@@ -77,6 +108,8 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
     is then the outflow CFL, ``cfl_uphill`` the uphill limit; ``gamma_dt``
     is not used); without, the explicit rates and the step of
     :func:`~fipy_granular.surface.kernel.stable_dt`, bit for bit as before.
+    The influx of the step is written into ``J`` (:func:`_step_rates` of the
+    feed piece ``fp``; it does not change the step size).
 
     Returns
     -------
@@ -90,12 +123,14 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
     if fast:
         dt = land_on(t, min(fast_dt(h, R1, R2, dx, v, gamma, cfl, cfl_uphill, small_angle),
                             dt_max), t_end)
-        exact_exchange(h, theta, phi1, R1, R2, table, _THETA_MAX, lam, dt, dx, v, J1, J2,
+        _step_rates(fp, t, dt, J)
+        exact_exchange(h, theta, phi1, R1, R2, table, _THETA_MAX, lam, dt, dx, v, J[0], J[1],
                        q1, q2)
     else:
         fastest = exchange_rates(theta, phi1, R1, R2, table, _THETA_MAX, lam, G1, G2)
         dt = land_on(t, min(stable_dt(R1, R2, dx, v, gamma, cfl, gamma_dt, fastest), dt_max),
                      t_end)
+        _step_rates(fp, t, dt, J)
         for i in range(n):
             q1[i] = G1[i] * dt * dx
             q2[i] = G2[i] * dt * dx
@@ -120,9 +155,13 @@ def _end_step(h, R1, R2, t, dt, t_end):
 
 @njit(cache=True)
 def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, top,
-             table, lam, dx, v, gamma, J1, J2, cfl, gamma_dt, dt_max, small_angle,
+             table, lam, dx, v, gamma, fp, cfl, gamma_dt, dt_max, small_angle,
              layer_volume, t, t_end, max_steps, fast, cfl_uphill):
-    """Compiled loop: step from t until t_end or max_steps; returns (t, steps, status, where)."""
+    """Compiled loop: step from t until t_end or max_steps; returns (t, steps, status, where).
+
+    ``fp`` is the feed between t and t_end (no breakpoint inside;
+    :func:`_step_rates`).
+    """
     n = h.shape[0]
     theta = np.empty(n)
     phi1 = np.empty(n)
@@ -131,15 +170,16 @@ def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, t
     q1 = np.empty(n)
     q2 = np.empty(n)
     work = np.empty(2 * (n + 1))
+    J = np.empty(2)
     steps = 0
     while t < t_end and steps < max_steps:
         dt, bad = _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol,
                               top, table, lam, dx, v, gamma, cfl, gamma_dt, dt_max, small_angle,
                               layer_volume, t, t_end, theta, phi1, G1, G2, q1, q2,
-                              fast, cfl_uphill, J1, J2)
+                              fast, cfl_uphill, fp, J)
         if bad >= 0:
             return t, steps, FULL, bad
-        update_surface(h, R1, R2, G1, G2, dt, dx, v, J1, J2, work)
+        update_surface(h, R1, R2, G1, G2, dt, dx, v, J[0], J[1], work)
         t, bad = _end_step(h, R1, R2, t, dt, t_end)
         steps += 1
         if bad >= 0:
@@ -163,8 +203,9 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     mixture : Mixture
     length, rise : float
         Width L of the silo and the rise wanted (lengths).
-    feed : (float, float)
-        Influx ``(J_1, J_2)``.
+    feed : (float, float) or schedule
+        Influx ``(J_1, J_2)``, or a schedule of :mod:`fipy_granular.feed`
+        (its mean is used).
     floor, initial : callable or array_like, optional
         Floor height and initial surface as functions of x (or values on
         ``nx`` equal cells); default a flat empty silo.
@@ -178,6 +219,8 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     """
     length = _check_positive("length", length)
     rise = _check_finite("rise", rise)
+    if hasattr(feed, "mean"):
+        feed = feed.mean()
     J = sum(float(j) for j in feed)
     if not J > 0:
         raise ParameterError(f"feed = {feed!r}: J1 + J2 must be > 0")
@@ -209,9 +252,17 @@ class Silo:
         Height H of the cross-section kept as the deposit.
     ny : int
         Cell rows of the deposit mesh.
-    feed : (float, float)
+    feed : (float, float) or schedule
         Influx ``(J_1, J_2)`` at the pour point, volume per unit time and
-        cell width (``v R_a = J_a`` there).
+        cell width (``v R_a = J_a`` there; eq. dot_R's boundary), or a
+        schedule of :mod:`fipy_granular.feed` (:class:`~fipy_granular.feed.Square`,
+        :class:`~fipy_granular.feed.Sine`, :class:`~fipy_granular.feed.Table`;
+        docs/model.md, section 3.1).  Steps land exactly
+        on the schedule's breakpoints, and each step pours the schedule's
+        exact integral over it (:func:`_step_rates`), so the feed is a
+        function of t only and a resumed run takes the steps of an
+        uninterrupted one.  ``silo.feed`` is the mean pair,
+        ``silo.schedule`` the schedule.
     initial : {"empty", "heap"} or array_like
         Empty silo (flat or given floor), a heap at ``heap_angle`` rising
         from the wall's foot to the pour point, or a user profile h_0(x) at
@@ -255,16 +306,10 @@ class Silo:
         self.height = _check_positive("height", height)
         self.nx = _check_count("nx", nx, 3)
         self.ny = _check_count("ny", ny, 1)
-        try:
-            J1, J2 = (float(j) for j in feed)
-        except (TypeError, ValueError):
-            raise ParameterError(f"feed = {feed!r}: must be a pair (J1, J2)") from None
-        for name, val in (("feed J1", J1), ("feed J2", J2)):
-            if not math.isfinite(val) or val < 0:
-                raise ParameterError(f"{name} = {val!r}: must be finite and >= 0")
-        if J1 + J2 <= 0:
-            raise ParameterError(f"feed = {feed!r}: J1 + J2 must be > 0")
-        self.feed = (J1, J2)
+        self.schedule = as_schedule(feed)
+        J1, J2 = self.feed = tuple(float(j) for j in self.schedule.mean())
+        if not J1 + J2 > 0:
+            raise ParameterError(f"feed = {quote(feed)}: the mean J1 + J2 must be > 0")
         self.small_angle = bool(small_angle)
         self.cfl = _check_positive("cfl", cfl)
         if self.cfl > 0.5:
@@ -354,15 +399,19 @@ class Silo:
 
     @property
     def rise_rate(self):
-        """``w = (J_1 + J_2) / L``, the steady rise of the surface."""
+        """``w = (J_1 + J_2) / L``, the steady rise of the surface (mean feed of a schedule)."""
         return sum(self.feed) / self.length
 
     def mass_balance(self):
-        """Poured, rolling and deposited volume of each species, and the relative residual."""
+        """Poured, rolling and deposited volume of each species, and the relative residual.
+
+        ``poured`` is the schedule's exact integral ``total(0, t)``.
+        """
         out = {}
         dep = self.deposit.totals()
-        for a, (J, R) in enumerate(((self.feed[0], self.R1), (self.feed[1], self.R2))):
-            poured = J * self.t
+        total = self.schedule.total(0.0, self.t)
+        for a, R in enumerate((self.R1, self.R2)):
+            poured = total[a]
             rolling = float(R.sum() * self.dx)
             deposited = dep[a] - self._initial_totals[a]
             scale = max(poured, 1e-300)
@@ -416,18 +465,55 @@ class Silo:
         self.wall_time += time.perf_counter() - start
         return taken
 
+    def _piece(self, t, t_end):
+        """``(b, fp)``: the end of the feed piece from t (next breakpoint or t_end) and its feed.
+
+        A function of (t, t_end) only, so pausing anywhere does not change
+        the steps.
+        """
+        sched = self.schedule
+        if isinstance(sched, (Constant, Sine)):
+            b = t_end
+        else:
+            span = t_end if not getattr(sched, "repeat", True) else min(t_end, t + sched.period)
+            bps = [e for e in sched.breakpoints(t, span) if e < t_end]
+            b = bps[0] if bps else t_end
+        fp = np.zeros(9)
+        if isinstance(sched, Sine):
+            fp[:] = (FEED_SINE, sched.J1, sched.J2, 0, 0, 0, sched.amplitude, sched.omega,
+                     2 * math.pi * sched.phase)
+        elif isinstance(sched, Table) and sched.interpolation == "linear":
+            tm = 0.5 * (t + b)
+            n, s = sched._split(tm)
+            k = min(sched._row(s), sched.times.size - 2)
+            if s >= sched.times[-1]:  # beyond the table: its last value
+                slopes = (0.0, 0.0)
+            else:
+                h = sched.times[k + 1] - sched.times[k]
+                slopes = tuple((j[k + 1] - j[k]) / h for j in (sched.J1s, sched.J2s))
+            J1, J2 = sched.rates(tm)
+            fp[:] = (FEED_LINEAR, J1, J2, slopes[0], slopes[1], tm, 0, 0, 0)
+        else:  # piecewise constant: the value inside the piece
+            J1, J2 = sched.rates(0.5 * (t + b))
+            fp[:3] = (FEED_CONSTANT, J1, J2)
+        return b, fp
+
     def _advance_numba(self, t_end, max_steps):
         d = self.deposit
         mix = self.mixture
-        t, steps, status, where = _advance(
-            self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam, self.dx, mix.v,
-            mix.gamma, self.feed[0], self.feed[1], self._cfl, self.gamma_dt, self.dt_max,
-            self.small_angle, d.layer_volume, self.t, t_end, max_steps, self._fast,
-            self.fast_uphill)
-        self.t = t
-        self.steps += steps
-        self._raise_on(status, where)
-        return steps
+        taken = 0
+        while self.t < t_end and taken < max_steps:
+            b, fp = self._piece(self.t, t_end)
+            t, steps, status, where = _advance(
+                self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam, self.dx, mix.v,
+                mix.gamma, fp, self._cfl, self.gamma_dt, self.dt_max,
+                self.small_angle, d.layer_volume, self.t, b, max_steps - taken, self._fast,
+                self.fast_uphill)
+            self.t = t
+            self.steps += steps
+            taken += steps
+            self._raise_on(status, where)
+        return taken
 
     def _raise_on(self, status, where):
         if status == FULL:
@@ -449,19 +535,23 @@ class Silo:
         fs, d, mix, n = self._fipy, self.deposit, self.mixture, self.nx
         theta, phi1, G1, G2, q1, q2 = (np.empty(n) for _ in range(6))
         dirs = np.empty(n + 1)
+        J = np.empty(2)
         steps = 0
         while self.t < t_end and steps < max_steps:
+            b, fp = self._piece(self.t, t_end)
             dt, bad = _begin_step(self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam,
                                   self.dx, mix.v, mix.gamma, self._cfl, self.gamma_dt,
-                                  self.dt_max, self.small_angle, d.layer_volume, self.t, t_end,
+                                  self.dt_max, self.small_angle, d.layer_volume, self.t, b,
                                   theta, phi1, G1, G2, q1, q2, self._fast, self.fast_uphill,
-                                  self.feed[0], self.feed[1])
+                                  fp, J)
             if bad >= 0:
                 self._raise_on(FULL, bad)
+            # the step's influx: values of FipySurface's source array (no new expressions)
+            fs.set_influx(J[0], J[1])
             face_directions(self.h, dirs)
             fs.step(dirs, G1, G2, dt)
             self.h[...], self.R1[...], self.R2[...] = fs.values()
-            self.t, bad = _end_step(self.h, self.R1, self.R2, self.t, dt, t_end)
+            self.t, bad = _end_step(self.h, self.R1, self.R2, self.t, dt, b)
             self.steps += 1
             steps += 1
             if bad >= 0:

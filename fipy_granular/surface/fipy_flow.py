@@ -56,6 +56,11 @@ class FipySurface:
             (self.h, TransientTerm(var=self.h) == self.Sh),
         ]
 
+    def set_influx(self, J1, J2):
+        """The influx of the pour cell for the next step (a time-dependent feed)."""
+        self._influx[0, -1] = J1 / self.dx
+        self._influx[1, -1] = J2 / self.dx
+
     def step(self, directions, G1, G2, dt):
         """Advance one step with face ``directions`` (+1: towards -x) and exchange ``G_a``."""
         self.u.setValue(-self.v * directions[None, :])
