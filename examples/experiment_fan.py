@@ -1,0 +1,160 @@
+"""Fan et al. side by side: the regimes of a bounded heap over flow rate q and cell width L.
+
+Experiments (Fan, Boukerkour, Blanc, Umbanhowar, Ottino, Lueptow, Phys. Rev.
+E 86, 051305 (2012), quasi-2-D bounded heaps of bidisperse mixtures): the
+boundary between stratified and unstratified deposits is set mainly by the
+2-D flow rate q (stratification at low q), only weakly by the length L of the
+flowing layer; the boundary between segregated and mixed deposits is set by
+the rise velocity of the heap ``w = q / L`` (mixing at high w).
+
+The model: :func:`fipy_granular.presets.stratification` (the model's
+stratifying mixture: small smooth 1, large rough 2, percolation), equal feed,
+an empty silo of width L (the flowing layer spans the whole heap, so its
+length is L) filled until the surface rose ``L / 2`` over the heap (fills of
+different widths similar in shape), but at least ``MIN_RISE_MM`` = 40 mm (50 d):
+a shallower fill holds fewer than two layer pairs (wavelength ~ 11 d) in the
+window of :func:`~fipy_granular.analysis.layer_measurement` and would be
+classified "continuous segregation" for that reason alone (at L = 50 d a rise
+of 25 d gives 1 pair, 50 d gives 3, 100 d gives 8, all swinging by ~0.8).
+The cases are given in laboratory units through the config's ``[units]``
+section (:mod:`fipy_granular.units`): grains of d = 0.8 mm,
+v = sqrt(g d) = 88.6 mm/s, q in cm^2/s (``J = q / (v d)``), L in mm.  They
+run as a Dask sweep (:func:`fipy_granular.sweep`, a ``LocalCluster`` of 2
+single-threaded workers); each is classified by
+:func:`fipy_granular.sweep.classify_regime` (stratification: >= 2 layer pairs
+swinging by > 0.5 at L/2; complete segregation: each species pure at its end
+of a horizontal line, front < L/4; else continuous segregation).  The
+segregation strength ``|phi_pour - phi_wall|`` along that line (1: fully
+segregated, 0: mixed) is given too: the experiment's "mixed" has no class of
+its own in classify_regime.
+
+Result: stratified and segregated (|phi_pour - phi_wall| = 0.96-0.97) in
+every case, w = 0.12 ... 8 mm/s; only the wavelength grows with q (8.8 to
+12 mm for a factor 16).  Neither finding of the experiment is reproduced.
+
+Run:  python -m examples.experiment_fan  [OUTPUT_DIR]   (about 70 s on two cores; cases
+already finished in the work directory are skipped)
+"""
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import fipy_granular as fg
+from fipy_granular.units import DEFAULT_GRAVITY
+
+HERE = Path(__file__).resolve().parent
+
+#: grain size and the package's default rolling speed sqrt(g d)
+GRAIN = "0.8 mm"
+GRAIN_MM = 0.8
+V_MM_S = math.sqrt(DEFAULT_GRAVITY * 1e3 * GRAIN_MM)
+#: total 2-D flow rates q (cm^2/s): J = q / (v d) = 0.28 ... 4.5 v d
+Q_CM2_S = (0.2, 0.4, 0.8, 1.6, 3.2)
+#: cell widths (mm): 50 ... 200 d
+L_MM = (40.0, 80.0, 120.0, 160.0)
+#: least rise of a fill (mm): two layer pairs must fit in the measurement window
+MIN_RISE_MM = 40.0
+REGIMES = ["continuous segregation", "complete segregation", "stratification", "failed"]
+
+
+def spec(qs=Q_CM2_S, lengths=L_MM, rise_fraction=0.5, frames=8):
+    """The sweep: every (q, L) pair, in laboratory units (mode zip over the product)."""
+    cases = [(q, L) for q in qs for L in lengths]
+    base = {"units": {"grain_size": GRAIN},
+            "mixture": {"preset": "stratification"},
+            "run": {"frames": frames, "pictures": False, "checkpoint_seconds": 1e6}}
+    return {"mode": "zip", "vtk": False, "base": base,
+            "axes": {"feed.J1": [f"{q / 2:.6g} cm^2/s" for q, _ in cases],
+                     "feed.J2": [f"{q / 2:.6g} cm^2/s" for q, _ in cases],
+                     "silo.length": [f"{L:g} mm" for _, L in cases],
+                     "silo.nx": [int(round(2 * L / GRAIN_MM)) for _, L in cases],
+                     "run.rise": [f"{max(rise_fraction * L, MIN_RISE_MM):g} mm"
+                                  for _, L in cases]}}
+
+
+def run(output=HERE / "figures", workdir=None, qs=Q_CM2_S, lengths=L_MM, workers=2,
+        rise_fraction=0.5):
+    from dask.distributed import Client, LocalCluster
+    output = Path(output)
+    output.mkdir(parents=True, exist_ok=True)
+    workdir = Path(workdir or HERE / "output" / "experiment_fan_sweep")  # not committed
+    start = time.perf_counter()
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        ds = fg.sweep(spec(qs, lengths, rise_fraction), output=workdir, client=client,
+                      progress=False)
+    wall = time.perf_counter() - start
+    table = ds.to_dataframe().reset_index()
+    # the cases come back indexed by their hash: read q and L from the swept values
+    by_key = {(f"{q / 2:.6g} cm^2/s", f"{L:g} mm"): (q, L) for q in qs for L in lengths}
+    ql = [by_key[(str(a), str(b))] for a, b in zip(table["feed.J1"], table["silo.length"])]
+    table["q_cm2_s"] = [q for q, _ in ql]
+    table["L_mm"] = [L for _, L in ql]
+    table = table.sort_values(["q_cm2_s", "L_mm"]).reset_index(drop=True)
+    table["L_d"] = table["L_mm"] / GRAIN_MM
+    table["J_vd"] = table["q_cm2_s"] * 100.0 / (V_MM_S * GRAIN_MM)
+    table["w_mm_s"] = table["q_cm2_s"] * 100.0 / table["L_mm"]
+    table["segregation"] = (table["segregation_front.phi_pour"]
+                            - table["segregation_front.phi_wall"]).abs()
+    keep = ["q_cm2_s", "L_mm", "L_d", "J_vd", "w_mm_s", "regime", "layers.count",
+            "layers.wavelength", "layers.swing", "segregation", "segregation_front.width",
+            "wall_time_s"]
+    table = table[keep]
+    table.to_csv(output / "experiment_fan.csv", index=False)
+    _figure(table, qs, lengths, output / "experiment_fan.png")
+    return dict(table=table, wall_s=wall)
+
+
+def _figure(table, qs, lengths, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    codes = np.array([REGIMES.index(r) if r in REGIMES else 3 for r in table["regime"]])
+    codes = codes.reshape(len(qs), len(lengths))
+    seg = np.asarray(table["segregation"], dtype=float).reshape(len(qs), len(lengths))
+    wl = np.asarray(table["layers.wavelength"], dtype=float).reshape(len(qs), len(lengths))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    cmap = ListedColormap(["#9ecae1", "#fdae6b", "#a1d99b", "#bbbbbb"])
+    ax = axes[0]
+    ax.pcolormesh(np.arange(len(lengths) + 1) - 0.5, np.arange(len(qs) + 1) - 0.5, codes,
+                  cmap=cmap, vmin=-0.5, vmax=3.5, shading="flat")
+    for i, q in enumerate(qs):
+        for j, L in enumerate(lengths):
+            ax.text(j, i, f"w = {q * 100 / L:.2f}\nseg. {seg[i, j]:.2f}\n"
+                    f"$\\lambda$ = {wl[i, j] * GRAIN_MM:.1f} mm", ha="center", va="center",
+                    fontsize=7)
+    ax.set_xticks(range(len(lengths)), [f"{L:g}" for L in lengths])
+    ax.set_yticks(range(len(qs)), [f"{q:.3g}" for q in qs])
+    ax.set_xlabel("flowing-layer length L (mm)")
+    ax.set_ylabel("2-D flow rate q (cm$^2$/s)")
+    for k, name in enumerate(REGIMES[:3]):
+        ax.plot([], [], "s", color=cmap(k), ms=10, label=name)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.15), fontsize=7, ncol=3, frameon=False)
+    ax.set_title("model regimes (w in mm/s, segregation |phi_pour - phi_wall|, wavelength)",
+                 fontsize=8)
+    ax = axes[1]
+    for j, L in enumerate(lengths):
+        w = [q * 100 / L for q in qs]
+        ax.plot(w, seg[:, j], "o-", label=f"L = {L:g} mm")
+    ax.set_xscale("log")
+    ax.minorticks_off()
+    ticks = [0.1, 0.3, 1, 3, 10]
+    ax.set_xticks(ticks, [f"{v:g}" for v in ticks])
+    ax.set_xlabel("rise velocity w = q / L (mm/s)")
+    ax.set_ylabel(r"segregation $|\phi_{pour} - \phi_{wall}|$")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    out = run(*sys.argv[1:])
+    print(out["table"].to_string(index=False))
+    print(f"sweep wall time: {out['wall_s']:.1f} s")
