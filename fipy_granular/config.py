@@ -505,7 +505,11 @@ def feed_schedule(cfg, flux=1.0, time=1.0):
     try:
         return feed.from_dict({"kind": kind, **args})
     except ParameterError as exc:
-        raise ConfigError(f"feed.{' '.join(str(exc).split()).removeprefix('feed ')}") from None
+        text = " ".join(str(exc).split())
+        if text.startswith("feed ") and not text.startswith("feed ="):
+            raise ConfigError(f"feed.{text[5:]}") from None  # "feed duty = 2.0: ..."
+        why = text.split(": ", 1)[-1]
+        raise ConfigError(f"feed.kind = {quote(kind)}: {why}") from None
 
 
 def _check_feed(cfg):
@@ -521,6 +525,8 @@ def _check_feed(cfg):
                               f"{f['kind']!r} (its keys: {', '.join(_FEED_KEYS[f['kind']])})")
     if f["kind"] in ("square", "sine") and f["period"] is None:
         raise ConfigError(f"feed.period: missing (a {f['kind']} feed needs its period)")
+    if f["kind"] == "constant":
+        return None  # J1, J2 are checked with the other keys
     return feed_schedule(cfg)
 
 
@@ -742,7 +748,7 @@ def _resolve_silo(cfg, base_dir=None):
             section, name = key.split(".")
             raise ConfigError(f"{key} = {quote(cfg[section][name])}: {why}")
     schedule = _check_feed(cfg)
-    J = sum(schedule.mean()) if f["kind"] != "constant" else f["J1"] + f["J2"]
+    J = sum(schedule.mean()) if schedule is not None else f["J1"] + f["J2"]
     if f["kind"] != "constant" and J < lim["min_influx"]:
         raise ConfigError(f"feed.kind = {quote(f['kind'])}: the mean feed {J:.3g} must be >= "
                           f"{lim['min_influx']:g} v d (the fill would never end)")

@@ -20,7 +20,6 @@ module settles, and the surface flow applies those.  The module knows nothing
 of how the surface flow is computed.
 """
 
-import math
 
 import numpy as np
 from numba import njit
@@ -32,23 +31,35 @@ __all__ = ["Deposit", "exchange_all", "surface_composition"]
 _FULL = 1e-12  # relative: a cell within this of its capacity is full
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _push(i, a1, a2, at, vol1, vol2, tsum, cap, colvol, top):
     """Lay volumes ``a1, a2`` (time-weight ``at``) on top of column i's stack.
 
-    Returns False if the stack overflows the top of the silo.
+    Returns False if the stack overflows the top of the silo.  The usual case,
+    all of it fitting in the top cell, takes no division (the share laid in
+    that cell is exactly 1).
     """
     total = a1 + a2
     if total <= 0.0:
         return True
     ny = cap.shape[0]
     j = top[i]
+    if j < ny:  # fast path: the top cell takes it all (fr = total / total = 1 exactly)
+        c = cap[j, i]
+        room = c - vol1[j, i] - vol2[j, i]
+        if total <= room and room > _FULL * c and c != 0.0:
+            vol1[j, i] += a1
+            vol2[j, i] += a2
+            tsum[j, i] += at
+            colvol[i] += total
+            return True
     rem = total
     while rem > 0.0:
         if j >= ny:
             return False
-        room = cap[j, i] - vol1[j, i] - vol2[j, i]
-        if room <= _FULL * cap[j, i] or cap[j, i] == 0.0:
+        c = cap[j, i]
+        room = c - vol1[j, i] - vol2[j, i]
+        if room <= _FULL * c or c == 0.0:
             j += 1
             continue
         take = rem if rem <= room else room
@@ -64,7 +75,7 @@ def _push(i, a1, a2, at, vol1, vol2, tsum, cap, colvol, top):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pull(i, amount, vol1, vol2, tsum, colvol, top):
     """Remove ``amount`` from the top of column i's stack; returns the volumes and time-weight."""
     ny = vol1.shape[0]
@@ -75,14 +86,17 @@ def _pull(i, amount, vol1, vol2, tsum, colvol, top):
     rt = 0.0
     taken = 0.0
     while rem > 0.0 and j >= 0:
-        c = vol1[j, i] + vol2[j, i]
+        v1 = vol1[j, i]
+        v2 = vol2[j, i]
+        c = v1 + v2
         if c <= 0.0:
             j -= 1
             continue
+        ts = tsum[j, i]
         if rem >= c:
-            r1 += vol1[j, i]
-            r2 += vol2[j, i]
-            rt += tsum[j, i]
+            r1 += v1
+            r2 += v2
+            rt += ts
             vol1[j, i] = 0.0
             vol2[j, i] = 0.0
             tsum[j, i] = 0.0
@@ -91,12 +105,15 @@ def _pull(i, amount, vol1, vol2, tsum, colvol, top):
             j -= 1
         else:
             fr = rem / c
-            r1 += vol1[j, i] * fr
-            r2 += vol2[j, i] * fr
-            rt += tsum[j, i] * fr
-            vol1[j, i] -= vol1[j, i] * fr
-            vol2[j, i] -= vol2[j, i] * fr
-            tsum[j, i] -= tsum[j, i] * fr
+            p1 = v1 * fr
+            p2 = v2 * fr
+            pt = ts * fr
+            r1 += p1
+            r2 += p2
+            rt += pt
+            vol1[j, i] = v1 - p1
+            vol2[j, i] = v2 - p2
+            tsum[j, i] = ts - pt
             taken += rem
             rem = 0.0
     top[i] = max(j, 0)
@@ -113,34 +130,49 @@ def exchange_all(q1, q2, t, layer_volume, layer1, layer2, layert,
     rolling phase in a column (negative: captured).  ``out_a`` receives the
     volumes actually exchanged.  Returns the index of a column that overflows
     the silo, or -1.
+
+    Accretion lays ``-q_a`` cut to the captured composition (eq. dot_h,
+    ``phi_a dh/dt = -Gamma_a``; docs/model.md, section 2.5) on the surface layer and passes the excess over
+    ``layer_volume`` into the stack; erosion picks up from the surface layer,
+    then the stack, never the floor, and refills the layer from the stack.
+    Columns with nothing proposed (``q_1 + q_2 = 0``) are skipped first.
     """
     n = q1.shape[0]
     for i in range(n):
-        q = q1[i] + q2[i]
-        s = layer1[i] + layer2[i]
-        if q <= 0.0:  # accretion
+        a = q1[i]
+        q = a + q2[i]
+        if q == 0.0:  # nothing exchanged (the common case ahead of the heap's toe)
+            out1[i] = 0.0
+            out2[i] = 0.0
+            continue
+        L1 = layer1[i]
+        L2 = layer2[i]
+        s = L1 + L2
+        if q < 0.0:  # accretion
             tot = -q
-            if tot <= 0.0:
-                out1[i] = 0.0
-                out2[i] = 0.0
-                continue
-            c1 = min(max(-q1[i] / tot, 0.0), 1.0)
+            c1 = min(max(-a / tot, 0.0), 1.0)
             l1 = c1 * tot
             l2 = tot - l1
-            layer1[i] += l1
-            layer2[i] += l2
-            layert[i] += tot * t
+            L1 += l1
+            L2 += l2
+            Lt = layert[i] + tot * t
             s += tot
             if s > layer_volume:
                 fr = (s - layer_volume) / s
-                e1 = layer1[i] * fr
-                e2 = layer2[i] * fr
-                et = layert[i] * fr
+                e1 = L1 * fr
+                e2 = L2 * fr
+                et = Lt * fr
                 if not _push(i, e1, e2, et, vol1, vol2, tsum, cap, colvol, top):
+                    layer1[i] = L1
+                    layer2[i] = L2
+                    layert[i] = Lt
                     return i
-                layer1[i] -= e1
-                layer2[i] -= e2
-                layert[i] -= et
+                L1 -= e1
+                L2 -= e2
+                Lt -= et
+            layer1[i] = L1
+            layer2[i] = L2
+            layert[i] = Lt
             out1[i] = -l1
             out2[i] = -l2
         else:  # erosion, from the surface layer then the stack; never the floor
@@ -149,27 +181,32 @@ def exchange_all(q1, q2, t, layer_volume, layer1, layer2, layert,
             r2 = 0.0
             if s > 0.0:
                 tl = min(q, s)
-                fr = tl / s
-                r1 = layer1[i] * fr
-                r2 = layer2[i] * fr
-                layer1[i] -= r1
-                layer2[i] -= r2
-                layert[i] -= layert[i] * fr
                 if tl == s:
-                    layer1[i] = 0.0
-                    layer2[i] = 0.0
+                    r1 = L1
+                    r2 = L2
+                    L1 = 0.0
+                    L2 = 0.0
                     layert[i] = 0.0
+                else:
+                    fr = tl / s
+                    r1 = L1 * fr
+                    r2 = L2 * fr
+                    L1 -= r1
+                    L2 -= r2
+                    layert[i] -= layert[i] * fr
                 q -= tl
             if q > 0.0:
                 p1, p2, pt = _pull(i, q, vol1, vol2, tsum, colvol, top)
                 r1 += p1
                 r2 += p2
-            need = layer_volume - layer1[i] - layer2[i]
+            need = layer_volume - L1 - L2
             if need > 0.0 and colvol[i] > 0.0:
                 p1, p2, pt = _pull(i, need, vol1, vol2, tsum, colvol, top)
-                layer1[i] += p1
-                layer2[i] += p2
+                L1 += p1
+                L2 += p2
                 layert[i] += pt
+            layer1[i] = L1
+            layer2[i] = L2
             out1[i] = r1
             out2[i] = r2
     return -1
