@@ -824,7 +824,7 @@ def _height_key(cfg, poured):
 def build(cfg):
     """A :class:`Silo` from a resolved config, and the run plan (model units)."""
     from .silo import Silo
-    m, s, f, r = cfg["mixture"], cfg["silo"], cfg["feed"], cfg["run"]
+    m, s, r = cfg["mixture"], cfg["silo"], cfg["run"]
     mix = mixture_from_config(m)
     d = mix.grain_size
     plan = _plan(cfg)

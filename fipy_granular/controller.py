@@ -33,7 +33,9 @@ Handlers:
 import math
 import time
 
-__all__ = ["Controller", "frame_times"]
+from .errors import ParameterError, quote
+
+__all__ = ["Controller", "frame_times", "run_to"]
 
 
 def frame_times(until, every=None, frames=None, start=0.0):
@@ -167,3 +169,34 @@ class Controller:
             if self.stop_reason is not None and self.frames_done < len(self.times):
                 return "stopped"
         return "done"
+
+
+def run_to(model, until, every=None, write=None, progress=None, on_frame=None):
+    """The short way to drive a model to ``until``: what ``Silo.run`` and its kin do.
+
+    Frames at whole multiples of ``every`` (default ``until / 20``) and at
+    ``until``; ``write(model)`` at each frame (the start included),
+    ``on_frame(model)`` at each frame after the start, ``progress(model)``
+    between chunks.  Returns ``model``.
+    """
+    try:
+        until = float(until)
+    except (TypeError, ValueError):
+        raise ParameterError(f"until = {quote(until)}: must be a number") from None
+    if not math.isfinite(until):
+        raise ParameterError(f"until = {quote(until)}: must be finite")
+    if until < model.t:
+        raise ParameterError(f"until = {quote(until)}: before the current time {model.t:g}")
+    if every is None:
+        every = until / 20
+    elif not (isinstance(every, (int, float)) and math.isfinite(every) and every > 0):
+        raise ParameterError(f"every = {quote(every)}: must be > 0")
+    ctl = Controller(model, frame_times(until, every=every, start=model.t))
+    if write is not None:
+        ctl.add_frame_handler(lambda m, k: write(m))
+    if on_frame is not None:
+        ctl.add_frame_handler(lambda m, k: on_frame(m) if k > 0 else None)
+    if progress is not None:
+        ctl.add_wall_handler(progress, 0.0)
+    ctl.run()
+    return model

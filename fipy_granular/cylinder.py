@@ -532,32 +532,11 @@ class CylindricalSilo:
         ``deposit.pvd`` (the (r, z) section) and ``surface.pvd``
         (:func:`fipy_granular.io.vtk_cylinder.datasets`).  Returns ``self``.
         """
-        from .controller import Controller, frame_times
-        until = _check_finite("until", until)
-        if until < self.t:
-            raise ParameterError(f"until = {until!r}: before the current time {self.t:g}")
-        every = until / 20 if every is None else _check_positive("every", every)
-        times = frame_times(until, every=every, start=self.t)
-        ctl = Controller(self, times)
-        if output is not None:
-            writer = self._series(output)
-            ctl.add_frame_handler(lambda silo, k: writer.write_datasets(silo.t,
-                                                                        _datasets(silo)))
-        if on_frame is not None:
-            ctl.add_frame_handler(lambda silo, k: on_frame(silo) if k > 0 else None)
-        if progress is not None:
-            ctl.add_wall_handler(progress, 0.0)
-        ctl.run()
-        return self
-
-    def _series(self, output):
-        from pathlib import Path
-
-        from .io.vtk import VTKSeries
-        key = str(Path(output).resolve())
-        if key not in self._writers:
-            self._writers[key] = VTKSeries(output)
-        return self._writers[key]
+        from .controller import run_to
+        from .io.vtk import series_for
+        writer = None if output is None else series_for(self._writers, output)
+        write = None if writer is None else (lambda m: writer.write_datasets(m.t, _datasets(m)))
+        return run_to(self, until, every, write, progress, on_frame)
 
 
 def _datasets(silo):

@@ -523,35 +523,16 @@ class Drum:
         Drum
             ``self``.
         """
-        from .controller import Controller, frame_times
+        from .controller import run_to
+        from .io.vtk import series_for
         if (rotations is None) == (until is None):
             raise ParameterError(f"rotations = {quote(rotations)}, until = {quote(until)}: give "
                                  "exactly one")
         if rotations is not None:
             until = _check_positive("rotations", rotations) * self.period
-        until = _check_finite("until", until)
-        if until < self.t:
-            raise ParameterError(f"until = {quote(until)}: before the current time {self.t:g}")
-        every = until / 20 if every is None else _check_positive("every", every)
-        ctl = Controller(self, frame_times(until, every=every, start=self.t))
-        if output is not None:
-            writer = self._series(output)
-            ctl.add_frame_handler(lambda m, k: writer.write_datasets(m.t, _datasets(m)))
-        if on_frame is not None:
-            ctl.add_frame_handler(lambda m, k: on_frame(m) if k > 0 else None)
-        if progress is not None:
-            ctl.add_wall_handler(progress, 0.0)
-        ctl.run()
-        return self
-
-    def _series(self, output):
-        from pathlib import Path
-
-        from .io.vtk import VTKSeries
-        key = str(Path(output).resolve())
-        if key not in self._writers:
-            self._writers[key] = VTKSeries(output)
-        return self._writers[key]
+        writer = None if output is None else series_for(self._writers, output)
+        write = None if writer is None else (lambda m: writer.write_datasets(m.t, _datasets(m)))
+        return run_to(self, until, every, write, progress, on_frame)
 
     def copy(self):
         """An independent drum in the same state (no output writers)."""

@@ -13,7 +13,7 @@ stratification"; the sign of the exponent: docs/model.md, section 2.6).
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 

@@ -9,7 +9,6 @@ texts can still be read, e.g. ``fig._suptitle.get_text()`` or
 ``fig.axes[0].get_title()``).
 """
 
-import math
 
 import numpy as np
 

@@ -587,32 +587,11 @@ class Silo:
         Silo
             ``self``, for chaining.
         """
-        from .controller import Controller, frame_times
-        until = _check_finite("until", until)
-        if until < self.t:
-            raise ParameterError(f"until = {until!r}: before the current time {self.t:g}")
-        every = until / 20 if every is None else _check_positive("every", every)
-        times = frame_times(until, every=every, start=self.t)
-        ctl = Controller(self, times)
-        if output is not None:
-            writer = self._series(output)
-            ctl.add_frame_handler(lambda silo, k: writer.write(silo))
-        if on_frame is not None:
-            ctl.add_frame_handler(lambda silo, k: on_frame(silo) if k > 0 else None)
-        if progress is not None:
-            ctl.add_wall_handler(progress, 0.0)
-        ctl.run()
-        return self
-
-    def _series(self, output):
-        """The ParaView series this silo writes into ``output`` (continued by later runs)."""
-        from pathlib import Path
-
-        from .io.vtk import VTKSeries
-        key = str(Path(output).resolve())
-        if key not in self._writers:
-            self._writers[key] = VTKSeries(output)
-        return self._writers[key]
+        from .controller import run_to
+        from .io.vtk import series_for
+        writer = None if output is None else series_for(self._writers, output)
+        return run_to(self, until, every, None if writer is None else writer.write, progress,
+                      on_frame)
 
     # ------------------------------------------------------------ checkpoints
     @property

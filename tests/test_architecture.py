@@ -49,9 +49,10 @@ def test_errors_are_the_lowest_floor():
 
 
 def test_the_controller_knows_no_model():
-    """The one owner of time drives any model: it imports none of them, nor any writer."""
+    """The one owner of time drives any model: it imports none of them, nor any writer
+    (only the errors of the lowest floor)."""
     names = imports(PKG / "controller.py")
-    assert not any(n.startswith(".") for n in names), names
+    assert all(n.startswith(".errors") for n in names if n.startswith(".")), names
 
 
 def test_every_reference_to_the_model_document_exists():

@@ -1,7 +1,6 @@
 """The examples run and reproduce their numbers (pinned regression values, each with
 an independent check where one exists)."""
 
-import math
 
 import numpy as np
 import pytest

@@ -1,6 +1,5 @@
 """Time-dependent filling: conservation, the steady state, convergence, regimes, output."""
 
-import math
 
 import numpy as np
 import pytest

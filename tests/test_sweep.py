@@ -1,6 +1,5 @@
 """Parameter sweeps on a local Dask cluster."""
 
-import json
 import os
 import signal
 import subprocess

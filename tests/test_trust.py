@@ -136,8 +136,6 @@ def _enospc(real, path, data, *args, **kwargs):
 
 
 def test_a_failing_frame_write_keeps_the_last_good_files(tmp_path, small, monkeypatch, capsys):
-    import errno
-
     from fipy_granular.io import vtk
     out = tmp_path / "out"
     real = vtk.atomic_write_bytes
@@ -382,3 +380,16 @@ def test_large_runs_write_one_small_xdmf_series_that_resumes_exactly(tmp_path):
         assert a["phi1"].dtype == np.float32 and set(a) == {"phi1", "fill", "t_laid"}
         np.testing.assert_array_equal(a["phi1"], b["phi1"])
     assert not list(out.glob("deposit_*.vti"))
+
+
+def test_a_run_whose_output_cannot_fit_on_the_disk_is_refused(tmp_path, small, capsys,
+                                                               monkeypatch):
+    import shutil
+    from collections import namedtuple
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(10**9, 10**9 - 10**5, 10**5))
+    out = tmp_path / "out"
+    assert main(["run", str(small), "-o", str(out), "--quiet"]) == 2
+    err = one_line_error(capsys)
+    assert "run.frames = 5" in err and "GB free" in err
+    assert not out.exists()

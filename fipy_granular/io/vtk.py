@@ -404,3 +404,12 @@ class VTKSeries:
         self.frames = frames
         self._kinds = kinds
         return names
+
+
+def series_for(writers, output):
+    """The :class:`VTKSeries` in ``output`` kept in the dict ``writers`` (a model's), so that
+    later runs of the same model continue its series."""
+    key = str(Path(output).resolve())
+    if key not in writers:
+        writers[key] = VTKSeries(output)
+    return writers[key]

@@ -28,7 +28,6 @@ Euler) with the step of :func:`fast_dt` (``stepping = "fast"``).
 
 import math
 
-import numpy as np
 from numba import njit
 
 __all__ = ["downhill_angle", "exchange_rates", "face_directions", "update_surface",
