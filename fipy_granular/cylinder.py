@@ -446,8 +446,10 @@ class CylindricalSilo:
     def state_spec(self):
         """What a checkpoint must hold: ``name -> (shape, kind, low, high)`` (see Silo)."""
         n, nz = self.nr, self.nz
-        spec = dict(h=((n,), "f", None, None), R1=((n,), "f", 0.0, None),
-                    R2=((n,), "f", 0.0, None), t=((), "f", 0.0, None), steps=((), "i", 0, None))
+        # R may hold round-off below zero (the step accepts R >= -1e-12): so may its checkpoint
+        spec = dict(h=((n,), "f", None, None), R1=((n,), "f", -1e-12, None),
+                    R2=((n,), "f", -1e-12, None), t=((), "f", 0.0, None),
+                    steps=((), "i", 0, None))
         for k in ("vol1", "vol2", "tsum"):
             spec[k] = ((nz, n), "f", 0.0, None)
         for k in ("colvol", "layer1", "layer2", "layert"):

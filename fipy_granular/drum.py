@@ -558,7 +558,8 @@ class Drum:
                     vol2=((self.n_rho, self.n_phi), "f", 0.0, None),
                     t=((), "f", 0.0, None), steps=((), "i", 0, None))
         for k in self._SURFACE:
-            spec[k] = ((self.n,), "f", 0.0, None)
+            # R may hold round-off below zero (a step accepts R >= -1e-12): so may its checkpoint
+            spec[k] = ((self.n,), "f", -1e-12 if k in ("R1", "R2") else 0.0, None)
         return spec
 
     def restore(self, state):

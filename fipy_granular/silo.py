@@ -607,8 +607,10 @@ class Silo:
         column tops index the deposit rows).
         """
         n, ny = self.nx, self.ny
-        spec = dict(h=((n,), "f", None, None), R1=((n,), "f", 0.0, None),
-                    R2=((n,), "f", 0.0, None), t=((), "f", 0.0, None), steps=((), "i", 0, None))
+        # R may hold round-off below zero (the step accepts R >= -1e-12): so may its checkpoint
+        spec = dict(h=((n,), "f", None, None), R1=((n,), "f", -1e-12, None),
+                    R2=((n,), "f", -1e-12, None), t=((), "f", 0.0, None),
+                    steps=((), "i", 0, None))
         for k in ("vol1", "vol2", "tsum"):
             spec[k] = ((ny, n), "f", 0.0, None)
         for k in ("colvol", "layer1", "layer2", "layert"):

@@ -136,3 +136,18 @@ def test_fill_duration_of_a_flat_silo():
     # a heap already there needs only the rise
     heap = lambda x: math.tan(0.5 * (t11 + t22)) * x  # noqa: E731
     assert fill_duration(mix, L, rise, (0.5, 0.5), initial=heap) == pytest.approx(rise * L)
+
+
+def test_a_state_with_round_off_below_zero_is_its_own_valid_checkpoint():
+    """The step accepts R >= -1e-12 (round-off); restore must accept what the run wrote
+    (CI once caught a run refusing its own checkpoint with R1 = -5e-324), and still refuse
+    a real negative thickness."""
+    from fipy_granular.errors import CheckpointError
+    silo = Silo(presets.stratification(), 20.0, 40, 40.0, 80, feed=(0.5, 0.5))
+    silo.advance(50.0)
+    state = silo.state()
+    state["R1"][3] = -5e-324
+    silo.restore(state)
+    state["R1"][3] = -1e-6
+    with pytest.raises(CheckpointError, match="R1"):
+        silo.restore(state)
