@@ -181,10 +181,15 @@ def _cmd_steady(args):
     if args.points < 1:
         raise _BadInput(f"--points = {args.points}: must be >= 1")
     length = args.length * mix.grain_size
+    if args.points > 10**6:
+        raise _BadInput(f"--points = {args.points}: at most 1000000")
     if args.plot:
         parent = Path(args.plot).resolve().parent
         if not parent.is_dir():
             raise _BadInput(f"--plot = {args.plot!r}: the directory {str(parent)!r} does not exist")
+        if Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg", ".jpg", ".jpeg"):
+            raise _BadInput(f"--plot = {args.plot!r}: give a picture file (.png, .pdf, .svg, "
+                            ".jpg)")
     prof = steady_fill(mix, length, args.feed_fraction, exact=not args.leading_order,
                        points=args.points)
     if args.plot:

@@ -140,7 +140,8 @@ SCHEMA = {
                                       "meant for viewing (checkpoints are always exact)"),
         "fields": (str, "all", "'all' cell arrays of the deposit in each frame, or 'lab': "
                                "phi1, fill, t_laid only (a third of the size)"),
-        "pictures": (bool, True, "write deposit.png and profiles.png at the end"),
+        "pictures": (bool, True, "write the pictures at the end (silo and cylinder: deposit.png, "
+                                 "profiles.png; drum: drum.png, segregation.png, drum.gif)"),
         "checkpoint_seconds": (float, 30.0, "wall-clock seconds between checkpoints (taken at "
                                             "frames; 0: at every frame), <= 1e7"),
         "stepping": (str, "fast", "'fast' (the exchange integrated exactly over a step, steps "

@@ -428,6 +428,9 @@ class CylindricalSilo:
         tol = 1e-9 * d.dy
         if np.any(v1 + v2 > d.cap + tol):
             raise CheckpointError("checkpoint: cell volumes exceed the cells' capacity")
+        why = d.stack_error(v1, v2, state["top"])
+        if why is not None:
+            raise CheckpointError(f"checkpoint: the deposit's books do not hang together: {why}")
         if not np.allclose((v1 + v2).sum(axis=0), state["colvol"], rtol=1e-9, atol=tol):
             raise CheckpointError("checkpoint: column volumes do not add up (colvol)")
         if np.any(state["layer1"] + state["layer2"] > d.layer_volume * (1 + 1e-9) + tol):

@@ -310,6 +310,30 @@ class Deposit:
         for k, val in state.items():
             getattr(self, k)[...] = val
 
+    def stack_error(self, vol1, vol2, top):
+        """Why volumes and column tops do not form stacks filled from the floor, or None.
+
+        The books of :func:`exchange_all`: in every column the cells below
+        ``top`` are full (to their capacity, ``cap``), the cell at ``top`` is
+        partly filled and the cells above it are empty.  A checkpoint whose
+        tops disagree with its volumes (in bounds, but crafted) would lay and
+        erode grains in the wrong cells.
+        """
+        v = np.asarray(vol1) + np.asarray(vol2)
+        rows = np.arange(self.ny)[:, None]
+        top = np.asarray(top)[None, :]
+        tol = 1e-9 * self.cap.max() if self.cap.size else 0.0
+        above = rows > top
+        below = rows < top
+        if np.any(v[above] > tol):
+            i = int(np.argmax(np.any(above & (v > tol), axis=0)))
+            return f"column {i} holds grains above its top row {int(top[0, i])}"
+        short = below & (v < self.cap * (1 - 1e-9) - tol)
+        if np.any(short):
+            i = int(np.argmax(np.any(short, axis=0)))
+            return f"column {i} has an unfilled cell below its top row {int(top[0, i])}"
+        return None
+
     # --------------------------------------------------------------- views
     def _merged(self):
         """Copies of the stack with the surface layer laid on top."""

@@ -180,8 +180,10 @@ def _check_meta(meta, times, where):
 def _resume_state(cfg, out):
     """The config, checkpoint state and meta of an existing run directory, all checked."""
     cfg_path, ckpt = out / "config.toml", out / "checkpoint.npz"
-    if not cfg_path.is_file() or not ckpt.is_file():
-        raise ConfigError(f"resume = {str(out)!r}: no config.toml and checkpoint.npz there")
+    for path in (cfg_path, ckpt):
+        if not path.is_file():
+            raise ConfigError(f"resume = {str(out)!r}: {path.name} is missing there (or not a "
+                              "regular file); nothing to resume")
     stored = load(cfg_path)
     if cfg is not None and config_hash(cfg) != config_hash(stored):
         raise CheckpointError(f"resume = {str(out)!r}: the checkpoint was made by a different "
@@ -322,22 +324,28 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
         record = units.record_of(cfg)
         result["physical"] = units.physical_metrics(record, result)
         result["config_physical"] = units.physical_values(record, cfg)
+    atomic_write_text(out / "metrics.json", json.dumps(result, indent=2, default=float) + "\n")
     if cfg["run"]["vtk"]:
         _draw(silo, out, kind.final_outputs(silo))
     if cfg["run"]["pictures"]:
         _draw(silo, out, kind.pictures(silo, frame_means))
-    atomic_write_text(out / "metrics.json", json.dumps(result, indent=2, default=float) + "\n")
     checkpoint(silo, complete=True)
     return result
 
 
 def _draw(silo, out, outputs):
+    """Each picture drawn into a temporary file (its suffix kept) and renamed when whole."""
+    import os
     for name, draw in outputs:
+        tmp = out / f".{name}.{os.getpid()}.tmp{Path(name).suffix}"
         try:
-            draw(silo, out / name)
+            draw(silo, tmp)
+            os.replace(tmp, out / name)
         except WriteError:
+            tmp.unlink(missing_ok=True)
             raise
         except Exception as exc:  # noqa: BLE001 - a picture must not lose the run
+            tmp.unlink(missing_ok=True)
             raise WriteError(f"{name}: drawing failed ({type(exc).__name__}: "
                              f"{str(exc).splitlines()[0][:80] if str(exc) else ''}); the run is "
                              f"in {out / 'checkpoint.npz'}: `--resume` retries, or set "
@@ -365,7 +373,7 @@ def dry_run(cfg=None, measure=True):
         head = (f"cells: {s['nx']} along the slope, deposit {s['nx']} x {s['ny']} = "
                 f"{s['nx'] * s['ny']:,}")
     else:
-        cells = est.get("n", est["cells"])
+        cells = est["nr"] if "nr" in est else est["n"]  # rings / surface cells
         head = f"cells: {cells} along the surface, {est['cells']:,} in the bed or deposit"
     lines = [head,
              f"steps: about {est['steps']:,.0f} (duration "

@@ -437,6 +437,9 @@ class Silo:
         tol = 1e-9 * d.dx * d.dy
         if np.any(v1 + v2 > d.cap + tol):
             raise CheckpointError("checkpoint: cell volumes exceed the cells' capacity")
+        why = d.stack_error(v1, v2, state["top"])
+        if why is not None:
+            raise CheckpointError(f"checkpoint: the deposit's books do not hang together: {why}")
         if not np.allclose((v1 + v2).sum(axis=0), state["colvol"], rtol=1e-9,
                            atol=1e-9 * d.dx * d.dy):
             raise CheckpointError("checkpoint: column volumes do not add up (colvol)")

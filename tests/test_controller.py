@@ -151,3 +151,17 @@ def test_a_state_with_round_off_below_zero_is_its_own_valid_checkpoint():
     state["R1"][3] = -1e-6
     with pytest.raises(CheckpointError, match="R1"):
         silo.restore(state)
+
+
+def test_a_crafted_top_within_its_bounds_is_refused():
+    """The trial's hole: top[5] = 300 is within [0, ny], but the column's volumes lie lower."""
+    from fipy_granular.errors import CheckpointError
+    silo = Silo(presets.stratification(), 20.0, 40, 40.0, 80, feed=(0.5, 0.5))
+    silo.advance(200.0)
+    state = silo.state()
+    silo.restore(state)  # the run's own books are consistent
+    for value in (state["top"][5] + 20, max(state["top"][5] - 3, 0)):
+        bad = dict(state, top=state["top"].copy())
+        bad["top"][5] = value
+        with pytest.raises(CheckpointError, match="column 5"):
+            silo.restore(bad)

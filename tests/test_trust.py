@@ -101,7 +101,9 @@ def test_results_are_written_before_the_run_is_marked_complete(tmp_path, small, 
     assert main(["run", str(small), "-o", str(out), "--quiet"]) == 1
     assert "profiles.png" in one_line_error(capsys)
     state, meta = load_checkpoint(out / "checkpoint.npz")
-    assert meta["complete"] is False and not (out / "metrics.json").exists()
+    assert meta["complete"] is False  # the numbers are written, the run is not complete
+    assert not (out / "profiles.png").exists()
+    assert not [p for p in out.iterdir() if ".tmp" in p.name]  # no half-drawn picture left
     monkeypatch.undo()
     # --resume finishes a run whose results are missing, without stepping again
     assert main(["run", "--resume", str(out), "--quiet"]) == 0
@@ -393,3 +395,19 @@ def test_a_run_whose_output_cannot_fit_on_the_disk_is_refused(tmp_path, small, c
     err = one_line_error(capsys)
     assert "run.frames = 5" in err and "GB free" in err
     assert not out.exists()
+
+
+def test_the_python_api_never_writes_into_a_foreign_folder(tmp_path):
+    from fipy_granular import Silo, presets
+    from fipy_granular.errors import OutputError
+    mine = tmp_path / "thesis"
+    mine.mkdir()
+    (mine / "deposit.pvd").write_text("my own file")
+    silo = Silo(presets.stratification(), 20.0, 40, 40.0, 80, feed=(0.5, 0.5))
+    with pytest.raises(OutputError, match="not a fipy-granular output directory"):
+        silo.run(until=20.0, output=mine, every=10.0)
+    assert (mine / "deposit.pvd").read_text() == "my own file"
+    new = tmp_path / "run"
+    silo.run(until=20.0, output=new, every=10.0)
+    assert (new / ".fipy-granular").is_file() and len(read_pvd(new / "deposit.pvd")) == 3
+    assert main(["info", str(new)]) == 2  # a series, not a CLI run (no config.toml): one line

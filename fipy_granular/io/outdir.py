@@ -47,7 +47,7 @@ RUN_PATTERNS = ("config.toml", "checkpoint.npz", "metrics.json", "error.txt", "*
                 "deposit*.vti", "deposit*.vtp", "deposit*.vtu", "deposit*.vts", "deposit*.pvd",
                 "surface*.vtp", "surface*.pvd", "deposit*.h5", "deposit*.xdmf",
                 "bed*.vts", "bed*.pvd", "silo3d.vtu",
-                ".*.tmp", ".*.tmp.npz", ".tmp_deposit*", ".tmp_surface*")
+                ".*.tmp", ".*.tmp.npz", ".*.tmp.*", ".tmp_deposit*", ".tmp_surface*")
 
 #: the files of a sweep directory that an overwrite removes, besides its marked ``cases/*``
 SWEEP_PATTERNS = ("summary.csv", "summary.nc", "sweep.json", "*.png", "*.gif", ".*.tmp")

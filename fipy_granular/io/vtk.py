@@ -408,8 +408,18 @@ class VTKSeries:
 
 def series_for(writers, output):
     """The :class:`VTKSeries` in ``output`` kept in the dict ``writers`` (a model's), so that
-    later runs of the same model continue its series."""
+    later runs of the same model continue its series.
+
+    The Python API follows the command line's rule: ``output`` must be missing, empty or
+    the package's own (it is marked as such); a directory with other files, or a file, is
+    refused with :class:`~fipy_granular.errors.OutputError` before anything is written.
+    """
     key = str(Path(output).resolve())
     if key not in writers:
+        from .outdir import OutputDirectory, directory_state
+        state = directory_state(Path(output))
+        if state != "own":
+            with OutputDirectory(output, "new", kind="run"):  # refuses, or marks it
+                pass
         writers[key] = VTKSeries(output)
     return writers[key]
