@@ -27,6 +27,8 @@ def _parser():
     p = _Parser(prog="fipy-granular",
                 description="Segregation and stratification of granular mixtures poured into "
                             "a 2-D silo (canonical model of Boutreux, Makse and de Gennes).")
+    from . import __version__
+    p.add_argument("--version", action="version", version=f"fipy-granular {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a silo fill (the main job)",

@@ -411,3 +411,9 @@ def test_the_python_api_never_writes_into_a_foreign_folder(tmp_path):
     silo.run(until=20.0, output=new, every=10.0)
     assert (new / ".fipy-granular").is_file() and len(read_pvd(new / "deposit.pvd")) == 3
     assert main(["info", str(new)]) == 2  # a series, not a CLI run (no config.toml): one line
+
+
+def test_version(capsys):
+    import fipy_granular
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"fipy-granular {fipy_granular.__version__}"
