@@ -69,7 +69,7 @@ from numba import njit
 from .deposit import Deposit, exchange_all, surface_composition
 from .errors import CheckpointError, ParameterError, SimulationError, quote
 from .mixture import Mixture, _check_finite, _check_positive
-from .silo import _check_count, _check_state
+from .silo import _check_count, _check_state, start_surface
 from .surface import cylindrical as ck
 from .surface.kernel import (downhill_angle, exchange_rates, face_directions, land_on,
                              stable_dt)
@@ -327,38 +327,11 @@ class CylindricalSilo:
         self.r = 0.5 * (self.faces[1:] + self.faces[:-1])
         self.surface_layer = (d if surface_layer is None
                               else _check_positive("surface_layer", surface_layer))
-        if floor is None:
-            b = np.zeros(self.nr)
-        elif callable(floor):
-            b = np.asarray(floor(self.r), dtype=float) * np.ones(self.nr)
-        else:
-            b = np.asarray(floor, dtype=float)
-        if b.shape != (self.nr,) or not np.all(np.isfinite(b)):
-            raise ParameterError(f"floor: must give {self.nr} finite heights")
+        b, h0, self.heap_angle = start_surface(mixture, self.r, self.radius - self.r, floor,
+                                               initial, heap_angle)
         self.deposit = CylindricalDeposit(self.spout_radius, self.radius, self.nr, self.height,
                                           self.nz, floor=b, surface_layer=self.surface_layer)
         phi_feed = Q1 / (Q1 + Q2)
-        self.heap_angle = None
-        if isinstance(initial, str):
-            if initial == "empty":
-                h0 = b.copy()
-            elif initial == "heap":
-                t11, t22, _, _ = mixture.angles
-                ang = (math.degrees(0.5 * (t11 + t22)) if heap_angle is None
-                       else _check_finite("heap_angle", heap_angle))
-                if not 0 < ang < 90:
-                    raise ParameterError(f"heap_angle = {quote(heap_angle)}: degrees in (0, 90)")
-                self.heap_angle = ang
-                h0 = np.maximum(b, b[-1] + math.tan(math.radians(ang)) * (self.radius - self.r))
-            else:
-                raise ParameterError(f"initial = {quote(initial)}: must be 'empty', 'heap' or "
-                                     "an array")
-        else:
-            h0 = np.asarray(initial, dtype=float)
-            if h0.shape != (self.nr,) or not np.all(np.isfinite(h0)):
-                raise ParameterError(f"initial: a profile needs {self.nr} finite heights")
-            if np.any(h0 < b - 1e-12):
-                raise ParameterError("initial: the profile lies below the floor")
         if np.max(h0) >= self.height:
             raise ParameterError(f"height = {self.height!r}: below the initial surface "
                                  f"({np.max(h0):.4g})")

@@ -339,37 +339,11 @@ class Silo:
         self.surface_layer = (mixture.grain_size if surface_layer is None
                               else _check_positive("surface_layer", surface_layer))
 
-        if floor is None:
-            b = np.zeros(self.nx)
-        elif callable(floor):
-            b = np.asarray(floor(self.x), dtype=float) * np.ones(self.nx)
-        else:
-            b = np.asarray(floor, dtype=float)
-        if b.shape != (self.nx,) or not np.all(np.isfinite(b)):
-            raise ParameterError(f"floor: must give {self.nx} finite heights")
+        b, h0, self.heap_angle = start_surface(mixture, self.x, self.x, floor, initial,
+                                               heap_angle)
         self.deposit = Deposit(self.length, self.nx, self.height, self.ny, floor=b,
                                surface_layer=self.surface_layer)
-
         phi_feed = J1 / (J1 + J2)
-        if isinstance(initial, str):
-            if initial == "empty":
-                h0 = b.copy()
-            elif initial == "heap":
-                t11, t22, _, _ = mixture.angles
-                ang = (math.degrees(0.5 * (t11 + t22)) if heap_angle is None
-                       else _check_finite("heap_angle", heap_angle))
-                if not 0 < ang < 90:
-                    raise ParameterError(f"heap_angle = {heap_angle!r}: degrees in (0, 90)")
-                self.heap_angle = ang
-                h0 = np.maximum(b, b[0] + math.tan(math.radians(ang)) * self.x)
-            else:
-                raise ParameterError(f"initial = {initial!r}: must be 'empty', 'heap' or an array")
-        else:
-            h0 = np.asarray(initial, dtype=float)
-            if h0.shape != (self.nx,) or not np.all(np.isfinite(h0)):
-                raise ParameterError(f"initial: a profile needs {self.nx} finite heights")
-            if np.any(h0 < b - 1e-12):
-                raise ParameterError("initial: the profile lies below the floor")
         if np.max(h0) >= self.height:
             raise ParameterError(f"height = {self.height!r}: below the initial surface "
                                  f"({np.max(h0):.4g})")
@@ -620,6 +594,60 @@ class Silo:
             spec[k] = ((n,), "f", 0.0, None)
         spec["top"] = ((n,), "i", 0, ny)
         return spec
+
+def start_surface(mixture, centres, from_wall, floor=None, initial="empty", heap_angle=None):
+    """The floor and the initial static surface of a silo (2-D cell or cylinder), checked.
+
+    Parameters
+    ----------
+    mixture : Mixture
+    centres : ndarray
+        Cell centres (x, or r), where ``floor`` is evaluated.
+    from_wall : ndarray
+        Distance of each centre from the foot of the wall the heap rests on
+        (x in the 2-D cell; r_w - r in the cylinder).
+    floor : array_like or callable, optional
+        Floor height at the centres (or a function of them); default flat, 0.
+    initial : {"empty", "heap"} or array_like
+        An empty silo, a heap at ``heap_angle`` rising from the wall's foot, or
+        the initial surface at the centres.
+    heap_angle : float, optional
+        Degrees; default the mean of the two pure repose angles.
+
+    Returns
+    -------
+    (ndarray, ndarray, float or None)
+        The floor, the initial surface and the heap angle used (None unless a heap).
+    """
+    n = len(centres)
+    if floor is None:
+        b = np.zeros(n)
+    elif callable(floor):
+        b = np.asarray(floor(centres), dtype=float) * np.ones(n)
+    else:
+        b = np.asarray(floor, dtype=float)
+    if b.shape != (n,) or not np.all(np.isfinite(b)):
+        raise ParameterError(f"floor: must give {n} finite heights")
+    if isinstance(initial, str):
+        if initial == "empty":
+            return b, b.copy(), None
+        if initial != "heap":
+            raise ParameterError(f"initial = {quote(initial)}: must be 'empty', 'heap' or an "
+                                 "array")
+        t11, t22, _, _ = mixture.angles
+        ang = (math.degrees(0.5 * (t11 + t22)) if heap_angle is None
+               else _check_finite("heap_angle", heap_angle))
+        if not 0 < ang < 90:
+            raise ParameterError(f"heap_angle = {quote(heap_angle)}: degrees in (0, 90)")
+        foot = b[int(np.argmin(from_wall))]
+        return b, np.maximum(b, foot + math.tan(math.radians(ang)) * from_wall), ang
+    h0 = np.asarray(initial, dtype=float)
+    if h0.shape != (n,) or not np.all(np.isfinite(h0)):
+        raise ParameterError(f"initial: a profile needs {n} finite heights")
+    if np.any(h0 < b - 1e-12):
+        raise ParameterError("initial: the profile lies below the floor")
+    return b, h0, None
+
 
 def _check_state(state, spec):
     """Shapes, dtypes, finiteness and bounds of a state dict against a spec; CheckpointError."""

@@ -14,28 +14,7 @@ from fipy_granular import config as config_mod
 from fipy_granular.cli import main
 from fipy_granular.io import load_checkpoint, read_pvd
 
-SMALL = """
-[mixture]
-preset = "stratification"
-[silo]
-length = 30.0
-nx = 60
-[run]
-rise = 6.0
-frames = 5
-"""
-
-
-def cli(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "fipy_granular", *args], capture_output=True,
-                          text=True, timeout=timeout)
-
-
-@pytest.fixture
-def small_config(tmp_path):
-    path = tmp_path / "small.toml"
-    path.write_text(SMALL)
-    return path
+from tests.conftest import SMALL, cli
 
 
 def test_run_writes_everything_a_user_needs(tmp_path, small_config):

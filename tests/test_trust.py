@@ -20,28 +20,7 @@ from fipy_granular import job
 from fipy_granular.cli import main
 from fipy_granular.io import load_checkpoint, read_pvd
 
-SMALL = """
-[mixture]
-preset = "stratification"
-[silo]
-length = 30.0
-nx = 60
-[run]
-rise = 6.0
-frames = 5
-"""
-
-
-def cli(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "fipy_granular", *args], capture_output=True,
-                          text=True, timeout=timeout)
-
-
-@pytest.fixture
-def small(tmp_path):
-    path = tmp_path / "small.toml"
-    path.write_text(SMALL)
-    return path
+from tests.conftest import SMALL, cli
 
 
 def one_line_error(capsys):
