@@ -22,7 +22,7 @@ of how the surface flow is computed.
 
 
 import numpy as np
-from numba import njit
+from ._jit import njit
 
 from .mixture import ParameterError
 
@@ -138,6 +138,7 @@ def exchange_all(q1, q2, t, layer_volume, layer1, layer2, layert,
     Columns with nothing proposed (``q_1 + q_2 = 0``) are skipped first.
     """
     n = q1.shape[0]
+    ny = cap.shape[0]
     for i in range(n):
         a = q1[i]
         q = a + q2[i]
@@ -162,7 +163,21 @@ def exchange_all(q1, q2, t, layer_volume, layer1, layer2, layert,
                 e1 = L1 * fr
                 e2 = L2 * fr
                 et = Lt * fr
-                if not _push(i, e1, e2, et, vol1, vol2, tsum, cap, colvol, top):
+                # _push's fast path written out (the common case: the top cell takes it all);
+                # a call in this loop, even inlined, costs ~30 ns a column
+                total = e1 + e2
+                j = top[i]
+                done = total <= 0.0
+                if not done and j < ny:
+                    c = cap[j, i]
+                    room = c - vol1[j, i] - vol2[j, i]
+                    if total <= room and room > _FULL * c and c != 0.0:
+                        vol1[j, i] += e1
+                        vol2[j, i] += e2
+                        tsum[j, i] += et
+                        colvol[i] += total
+                        done = True
+                if not done and not _push(i, e1, e2, et, vol1, vol2, tsum, cap, colvol, top):
                     layer1[i] = L1
                     layer2[i] = L2
                     layert[i] = Lt
@@ -200,8 +215,29 @@ def exchange_all(q1, q2, t, layer_volume, layer1, layer2, layert,
                 r1 += p1
                 r2 += p2
             need = layer_volume - L1 - L2
-            if need > 0.0 and colvol[i] > 0.0:
-                p1, p2, pt = _pull(i, need, vol1, vol2, tsum, colvol, top)
+            cv = colvol[i]
+            if need > 0.0 and cv > 0.0:
+                # _pull's fast path written out (the top cell holds more than is needed)
+                j = top[i]
+                rem = min(need, cv)
+                done = False
+                if j < ny:
+                    v1 = vol1[j, i]
+                    v2 = vol2[j, i]
+                    c = v1 + v2
+                    if c > 0.0 and rem < c:
+                        ts = tsum[j, i]
+                        fr = rem / c
+                        p1 = v1 * fr
+                        p2 = v2 * fr
+                        pt = ts * fr
+                        vol1[j, i] = v1 - p1
+                        vol2[j, i] = v2 - p2
+                        tsum[j, i] = ts - pt
+                        colvol[i] = max(cv - rem, 0.0)
+                        done = True
+                if not done:
+                    p1, p2, pt = _pull(i, need, vol1, vol2, tsum, colvol, top)
                 L1 += p1
                 L2 += p2
                 layert[i] += pt

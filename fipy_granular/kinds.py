@@ -63,8 +63,7 @@ class Kind:
         precision = r.get("precision", "float64")
         if r.get("output", "vtk") == "xdmf":
             from .io.xdmf import XDMFSeries
-            deposit = XDMFSeries(out, frames=frames, precision=precision,
-                                 fields=fields or "all")
+            deposit = XDMFSeries(out, frames=frames, precision=precision, fields=fields)
             line = VTKSeries(out, frames=frames)
             return [deposit.write_silo,
                     lambda m: line.write_datasets(m.t, {"surface": surface_dataset(m)})]

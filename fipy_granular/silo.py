@@ -45,7 +45,7 @@ import math
 import time
 
 import numpy as np
-from numba import njit
+from ._jit import njit
 
 from .deposit import Deposit, exchange_all, surface_composition
 from .errors import CheckpointError, ParameterError, SimulationError, quote

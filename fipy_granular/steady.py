@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
-from numba import njit
+from ._jit import njit
 from scipy.integrate import solve_ivp
 from scipy.special import expit
 

@@ -415,3 +415,29 @@ def test_bad_xdmf_options_are_one_line_parameter_errors(tmp_path, kwargs, text):
     with pytest.raises(ParameterError) as exc:
         XDMFSeries(tmp_path, **kwargs)
     assert text in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_cli_xdmf_with_the_default_fields_writes_all_arrays_in_float64(tmp_path):
+    """``run.output = "xdmf"`` alone: the config's defaults (all fields, float64) reach the series.
+
+    (It once failed on the first frame: the default "all" was passed on as a field list.)
+    """
+    from tests.conftest import SMALL, cli
+    cfg = tmp_path / "x.toml"
+    cfg.write_text(SMALL.replace("frames = 5", "frames = 2") + 'output = "xdmf"\n'
+                   "pictures = false\n")
+    out = tmp_path / "out"
+    proc = cli("run", str(cfg), "-o", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    _, _, frames = read_series(out / "deposit.xdmf")
+    assert len(frames) == 3  # t = 0 and two frames
+    for _, got in frames:
+        assert sorted(got) == sorted(SILO_FIELDS)
+        assert all(a.dtype == np.float64 for a in got.values())
+    # the last frame is the final deposit, exactly (float64): its volumes are the checkpoint's
+    from fipy_granular.io.checkpoint import load_checkpoint
+    state, _ = load_checkpoint(out / "checkpoint.npz")
+    for a in (1, 2):
+        want = state[f"vol{a}"].sum() + state[f"layer{a}"].sum()
+        got = np.nansum(frames[-1][1][f"volume{a}"])
+        assert abs(got - want) <= 1e-12 * want

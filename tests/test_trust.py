@@ -256,8 +256,8 @@ pictures = false
 def test_eta_is_right_within_a_factor_two_from_the_first_update(tmp_path, monkeypatch):
     monkeypatch.setattr(job, "_LOG_SECONDS", 0.5)
     cfg = tmp_path / "c.toml"
-    # about 4 s of stepping here (600 cells, 87,000 steps)
-    cfg.write_text(SMALL.replace("nx = 60", "nx = 600").replace("length = 30.0", "length = 60.0")
+    # about 4 s of stepping here (900 cells, 67,000 steps)
+    cfg.write_text(SMALL.replace("nx = 60", "nx = 900").replace("length = 30.0", "length = 90.0")
                    .replace("rise = 6.0", "rise = 2.0") + "pictures = false\nvtk = false\n")
     stream = io.StringIO()
     stream.isatty = lambda: False

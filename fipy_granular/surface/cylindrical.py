@@ -35,7 +35,7 @@ Step limits: the most a ring can lose in a step through its faces is
 import math
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 
 __all__ = ["ring_geometry", "end_step", "update_surface", "radial_fluxes"]

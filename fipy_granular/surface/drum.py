@@ -15,7 +15,7 @@ silo's (:func:`~fipy_granular.surface.kernel.exchange_rates`,
 import math
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 from .kernel import exchange_rates, land_on, stable_dt
 

@@ -28,7 +28,7 @@ Euler) with the step of :func:`fast_dt` (``stepping = "fast"``).
 
 import math
 
-from numba import njit
+from .._jit import njit
 
 __all__ = ["downhill_angle", "exchange_rates", "face_directions", "update_surface",
            "stable_dt", "land_on", "phi_functions", "exponential_step", "fast_dt",
