@@ -336,7 +336,9 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
 def _draw(silo, out, outputs):
     """Each picture drawn into a temporary file (its suffix kept) and renamed when whole."""
     import os
+    from .io.ledger import claim
     for name, draw in outputs:
+        claim(out / name)  # only a picture of the package's is replaced
         tmp = out / f".{name}.{os.getpid()}.tmp{Path(name).suffix}"
         try:
             draw(silo, tmp)

@@ -25,6 +25,7 @@ from fipy_granular.io import vtk as vtk_mod
 from fipy_granular.io import (LOCK_NAME, MARKER, OutputDirectory, VTKSeries, atomic_write_bytes,
                               atomic_write_text, load_checkpoint, read_marker, read_pvd,
                               save_checkpoint)
+from fipy_granular.io.ledger import LEDGER
 
 
 def one_line(exc):
@@ -603,20 +604,106 @@ def test_empty_existing_directory_may_be_used(tmp_path):
 
 
 def test_overwrite_removes_only_the_package_files(tmp_path):
+    """Files the package wrote (in its ledger) go; the user's stay, whatever their names."""
     out = tmp_path / "run"
     ours = ["config.toml", "checkpoint.npz", "metrics.json", "deposit.png", "anim.gif",
             "deposit_00000.vti", "deposit.pvd", "surface_00003.vtp", "surface.pvd",
-            ".checkpoint.npz.abc123.tmp", ".checkpoint.npz.tmp.npz", "deposit_00001.vtu"]
+            "deposit_00001.vtu"]
+    temporary = [".checkpoint.npz.abc123.tmp", ".deposit.png.4242.tmp.png"]  # killed writes
     theirs = ["notes.txt", "analysis.py", "deposit_notes.md", "surface.csv"]
     with OutputDirectory(out, "new"):
-        for name in ours + theirs:
+        for name in ours:
+            atomic_write_text(out / name, "<VTKFile></VTKFile>")  # passes the VTK tail check
+        for name in theirs + temporary:
             (out / name).write_text("x")
         (out / "keep.png.d").mkdir()
         (out / "data.png").mkdir()  # a directory named like our files is not ours
     with OutputDirectory(out, "overwrite") as od:
         left = set(os.listdir(out))
-        assert left == set(theirs) | {MARKER, LOCK_NAME, "keep.png.d", "data.png"}
-        assert {p.name for p in od.removed} == set(ours)
+        assert left == set(theirs) | {MARKER, LOCK_NAME, LEDGER, "keep.png.d", "data.png"}
+        assert {p.name for p in od.removed} == set(ours + temporary)
+    assert (out / LEDGER).read_text() == ""  # what it listed is gone
+
+
+def test_a_users_file_named_like_an_output_stops_overwrite_and_resume(tmp_path):
+    """A frame-like file the package did not write: refused before anything is touched."""
+    out = tmp_path / "run"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "deposit_00000.vti", "<VTKFile></VTKFile>")
+    (out / "deposit_99999.vti").write_text("the user's")
+    (out / "deposit.png").write_text("the user's picture")
+    before = {n: (out / n).read_bytes() for n in os.listdir(out) if n != LOCK_NAME}
+    for mode in ("overwrite", "resume"):
+        with pytest.raises(OutputError) as exc:
+            with OutputDirectory(out, mode):
+                pass
+        text = one_line(exc)
+        assert "'deposit.png' and 1 more named like its output, not written by fipy-granular" \
+            in text and "move them away" in text
+        assert {n: (out / n).read_bytes() for n in os.listdir(out) if n != LOCK_NAME} == before
+    # and a write of the package's never replaces such a file, even inside a run
+    with pytest.raises(OutputError) as exc:
+        atomic_write_text(out / "deposit.png", "ours")
+    assert "exists and was not written by fipy-granular" in one_line(exc)
+    assert (out / "deposit.png").read_text() == "the user's picture"
+
+
+def test_a_marked_directory_without_a_ledger_adopts_its_outputs_once(tmp_path):
+    """Directories of versions before the ledger: their output-named files are the package's."""
+    out = tmp_path / "old"
+    out.mkdir()
+    (out / MARKER).write_text('{"written_by": "fipy_granular", "kind": "run"}\n')
+    for name in ("config.toml", "deposit_00000.vti", "notes.txt"):
+        (out / name).write_text("x")
+    with OutputDirectory(out, "overwrite") as od:
+        assert {p.name for p in od.removed} == {"config.toml", "deposit_00000.vti"}
+    assert (out / "notes.txt").exists()
+
+
+@pytest.mark.parametrize("ledger, why", [
+    ("../../etc/passwd\n", "is not a file name of this directory"),
+    ("a\n\nb\n", "line 2 = '' is not a file name"),
+    (".fipy-granular\n", "is not a file name of this directory"),
+    (b"\xff\xfe\n", "not UTF-8 text"),
+])
+def test_a_crafted_ledger_is_refused_in_one_line(tmp_path, ledger, why):
+    out = tmp_path / "run"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "config.toml", "x")
+    victim = tmp_path / "etc" / "passwd"
+    victim.parent.mkdir()
+    victim.write_text("root")
+    (out / LEDGER).write_bytes(ledger if isinstance(ledger, bytes) else ledger.encode())
+    with pytest.raises(OutputError) as exc:
+        with OutputDirectory(out, "overwrite"):
+            pass
+    assert why in one_line(exc)
+    assert victim.read_text() == "root" and (out / "config.toml").exists()
+
+
+def test_a_listed_name_that_is_not_an_output_is_never_removed(tmp_path):
+    """The ledger is untrusted: it can only narrow what an overwrite removes, never widen it."""
+    out = tmp_path / "run"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "config.toml", "x")
+    (out / "thesis.tex").write_text("mine")
+    with open(out / LEDGER, "a") as fh:
+        fh.write("thesis.tex\n")
+    with OutputDirectory(out, "overwrite") as od:
+        assert {p.name for p in od.removed} == {"config.toml"}
+    assert (out / "thesis.tex").read_text() == "mine"
+
+
+def test_a_ledger_line_cut_by_a_kill_does_not_swallow_the_next_name(tmp_path):
+    out = tmp_path / "run"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "config.toml", "x")
+        with open(out / LEDGER, "a") as fh:
+            fh.write("deposit_000")  # an append cut short
+        atomic_write_text(out / "metrics.json", "{}")
+    assert (out / LEDGER).read_text() == "config.toml\ndeposit_000\nmetrics.json\n"
+    with OutputDirectory(out, "overwrite") as od:
+        assert {p.name for p in od.removed} == {"config.toml", "metrics.json"}
 
 
 def test_foreign_directory_is_refused_and_untouched(tmp_path, monkeypatch):
@@ -674,12 +761,13 @@ def test_a_forged_or_huge_marker_does_not_make_a_directory_ours(tmp_path):
 def test_sweep_overwrite_removes_marked_cases_only(tmp_path):
     out = tmp_path / "sweep"
     with OutputDirectory(out, "new", kind="sweep"):
-        for name in ("summary.csv", "summary.nc", "sweep.json", "report.md"):
-            (out / name).write_text("x")
+        for name in ("summary.csv", "summary.nc", "sweep.json"):
+            atomic_write_text(out / name, "x")
+        (out / "report.md").write_text("x")
         with OutputDirectory(out / "cases" / "abc", "new"):
-            (out / "cases" / "abc" / "checkpoint.npz").write_text("x")
+            atomic_write_text(out / "cases" / "abc" / "checkpoint.npz", "x")
         with OutputDirectory(out / "cases" / "mixed", "new"):
-            (out / "cases" / "mixed" / "metrics.json").write_text("x")
+            atomic_write_text(out / "cases" / "mixed" / "metrics.json", "x")
             (out / "cases" / "mixed" / "my_notes.txt").write_text("x")
         (out / "cases" / "foreign").mkdir()
         (out / "cases" / "foreign" / "checkpoint.npz").write_text("x")
@@ -687,7 +775,7 @@ def test_sweep_overwrite_removes_marked_cases_only(tmp_path):
         with OutputDirectory(out, "overwrite"):
             pass
     with OutputDirectory(out, "overwrite", kind="sweep"):
-        assert set(os.listdir(out)) == {"report.md", "cases", MARKER, LOCK_NAME}
+        assert set(os.listdir(out)) == {"report.md", "cases", MARKER, LOCK_NAME, LEDGER}
         assert set(os.listdir(out / "cases")) == {"mixed", "foreign"}
         assert "my_notes.txt" in os.listdir(out / "cases" / "mixed")
         assert not (out / "cases" / "mixed" / "metrics.json").exists()

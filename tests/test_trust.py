@@ -69,6 +69,24 @@ def test_overwrite_of_its_own_directory_keeps_the_users_files(tmp_path, small, c
     assert json.loads((out / "metrics.json").read_text())["steps"] > 0
 
 
+def test_a_users_file_named_like_a_frame_stops_overwrite_and_resume(tmp_path, small, capsys):
+    """The package's folder, a user's ``deposit_99999.vti`` in it: refused, and kept."""
+    out = tmp_path / "out"
+    assert main(["run", str(small), "-o", str(out), "--quiet"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.name != ".fipy-granular.lock"}
+    (out / "deposit_99999.vti").write_text("a frame the user made")
+    for args in (["run", str(small), "-o", str(out), "--overwrite", "--quiet"],
+                 ["run", "--resume", str(out), "--quiet"]):
+        assert main(args) == 2
+        text = one_line_error(capsys)
+        assert "'deposit_99999.vti' named like its output, not written by fipy-granular" in text
+    assert (out / "deposit_99999.vti").read_text() == "a frame the user made"
+    assert {p.name: p.read_bytes() for p in out.iterdir()
+            if p.name not in (".fipy-granular.lock", "deposit_99999.vti")} == before
+    (out / "deposit_99999.vti").rename(tmp_path / "moved.vti")  # moved away: all is well
+    assert main(["run", str(small), "-o", str(out), "--overwrite", "--quiet"]) == 0
+
+
 def test_results_are_written_before_the_run_is_marked_complete(tmp_path, small, monkeypatch,
                                                                capsys):
     out = tmp_path / "out"

@@ -8,6 +8,9 @@ directory is ``fsync``-ed last.  Any ``OSError`` (``ENOSPC``, ``EROFS``,
 ``EACCES``, ``EDQUOT``...) or failed verification removes the temporary file
 and raises :class:`~fipy_granular.errors.WriteError` with one line naming the
 file and the reason: the previous version of the target is untouched.
+In a directory the package owns, the target is first claimed in its ledger
+(:func:`~fipy_granular.io.ledger.claim`): a file there that the package did
+not write is never replaced.
 """
 
 import errno
@@ -16,6 +19,7 @@ import tempfile
 from pathlib import Path
 
 from ..errors import WriteError
+from .ledger import claim
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "describe_oserror", "fsync_directory",
            "VTK_XML_SUFFIXES", "check_vtk_xml_tail"]
@@ -100,10 +104,14 @@ def atomic_write_bytes(path, data, verify=None, keep=_DEFAULT_KEEP):
     ------
     WriteError
         ``"write <path>: <reason> (<ERRNO>); <keep>"``; the temporary file is removed.
+    OutputError
+        ``path`` is a file of a directory of the package's that the package
+        did not write (:func:`~fipy_granular.io.ledger.claim`); nothing is written.
     """
     path = Path(path)
     view = memoryview(data).cast("B")
     directory = path.parent if str(path.parent) else Path(".")
+    claim(path)  # in a directory of the package's: only files it wrote are replaced
     fd, tmp = None, None
     try:
         fd, tmp = tempfile.mkstemp(dir=directory, prefix="." + path.name + ".", suffix=".tmp")

@@ -9,11 +9,16 @@ it does not exist, is empty, or carries the marker:
     own with files in it needs ``overwrite`` or ``resume``);
 ``mode="overwrite"``
     it must not exist, be empty, or carry the marker; only the files the
-    package writes (:data:`RUN_PATTERNS`, and for sweeps
-    :data:`SWEEP_PATTERNS` and the marked ``cases/*`` directories) are
-    removed, anything else is left in place;
+    package wrote there (listed in its ledger, :mod:`.ledger`) and named like
+    its outputs (:data:`RUN_PATTERNS`, and for sweeps :data:`SWEEP_PATTERNS`
+    and the marked ``cases/*`` directories) are removed, anything else is
+    left in place;
 ``mode="resume"``
     it must exist and carry the marker.
+
+An overwrite or a resume is refused if the directory holds a file named
+like an output that is not in the ledger (a user's file would otherwise be
+replaced by the run).
 
 :class:`OutputDirectory` also holds a :mod:`filelock` lock
 (:data:`LOCK_NAME`) from ``__enter__`` to ``__exit__``, taken before
@@ -24,7 +29,6 @@ anything is written; a failing filesystem gives a
 :class:`~fipy_granular.errors.WriteError`.
 """
 
-import fnmatch
 import json
 import os
 import stat
@@ -32,25 +36,11 @@ from pathlib import Path
 
 from ..errors import OutputError, WriteError, quote
 from .atomic import atomic_write_text, describe_oserror
+from .ledger import LEDGER, LOCK_NAME, MARKER, RUN_PATTERNS, SWEEP_PATTERNS, removable, \
+    rewrite, unlisted
 
-__all__ = ["MARKER", "LOCK_NAME", "RUN_PATTERNS", "SWEEP_PATTERNS", "OutputDirectory",
-           "read_marker", "directory_state"]
-
-#: the file that marks a directory as the package's own
-MARKER = ".fipy-granular"
-
-#: the lock file of a directory in use (never removed by an overwrite)
-LOCK_NAME = ".fipy-granular.lock"
-
-#: the files of a run directory that an overwrite removes (``fnmatch`` patterns, top level only)
-RUN_PATTERNS = ("config.toml", "checkpoint.npz", "metrics.json", "error.txt", "*.png", "*.gif",
-                "deposit*.vti", "deposit*.vtp", "deposit*.vtu", "deposit*.vts", "deposit*.pvd",
-                "surface*.vtp", "surface*.pvd", "deposit*.h5", "deposit*.xdmf",
-                "bed*.vts", "bed*.pvd", "silo3d.vtu",
-                ".*.tmp", ".*.tmp.npz", ".*.tmp.*", ".tmp_deposit*", ".tmp_surface*")
-
-#: the files of a sweep directory that an overwrite removes, besides its marked ``cases/*``
-SWEEP_PATTERNS = ("summary.csv", "summary.nc", "sweep.json", "*.png", "*.gif", ".*.tmp")
+__all__ = ["MARKER", "LOCK_NAME", "LEDGER", "RUN_PATTERNS", "SWEEP_PATTERNS",
+           "OutputDirectory", "read_marker", "directory_state"]
 
 _KINDS = ("run", "sweep")
 _MODES = ("new", "overwrite", "resume")
@@ -77,7 +67,7 @@ def read_marker(directory):
 def directory_state(path):
     """``"missing"``, ``"file"``, ``"empty"``, ``"own"`` or ``"foreign"`` (reads only).
 
-    A directory holding nothing but the lock file (and the marker) is empty.
+    A directory holding nothing but the lock file (and the marker and ledger) is empty.
     """
     path = Path(path)
     try:
@@ -91,7 +81,8 @@ def directory_state(path):
     if not stat.S_ISDIR(st.st_mode):
         return "file"
     entries = set(os.listdir(path)) - {LOCK_NAME}
-    if not entries or entries == {MARKER} and read_marker(path) is not None:
+    if not entries or (MARKER in entries and entries <= {MARKER, LEDGER}
+                       and read_marker(path) is not None):
         return "empty"
     return "own" if read_marker(path) is not None else "foreign"
 
@@ -217,11 +208,8 @@ class OutputDirectory:
     # ------------------------------------------------------------- removal
     @staticmethod
     def _remove_matching(directory, patterns, removed):
-        for name in sorted(os.listdir(directory)):
-            if name in (LOCK_NAME, MARKER):
-                continue
-            if not any(fnmatch.fnmatchcase(name, p) for p in patterns):
-                continue
+        """Remove what the ledger lists and is named like an output, and temporary files."""
+        for name in removable(directory, patterns):
             path = Path(directory) / name
             try:
                 if stat.S_ISDIR(os.lstat(path).st_mode):
@@ -230,6 +218,7 @@ class OutputDirectory:
             except FileNotFoundError:
                 continue
             removed.append(path)
+        rewrite(directory)
 
     def _remove_cases(self):
         cases = self.path / "cases"
@@ -255,10 +244,10 @@ class OutputDirectory:
             emptied = False
             try:
                 self._remove_matching(case, RUN_PATTERNS, self.removed)
-                if set(os.listdir(case)) <= {MARKER, LOCK_NAME}:
-                    # the case is gone: its marker and (held) lock go with it; safe since the
-                    # sweep's own lock keeps every other sweep process out
-                    for name_ in (MARKER, LOCK_NAME):
+                if set(os.listdir(case)) <= {MARKER, LOCK_NAME, LEDGER}:
+                    # the case is gone: its marker, ledger and (held) lock go with it; safe
+                    # since the sweep's own lock keeps every other sweep process out
+                    for name_ in (LEDGER, MARKER, LOCK_NAME):
                         try:
                             os.unlink(case / name_)
                             self.removed.append(case / name_)
@@ -297,6 +286,16 @@ class OutputDirectory:
             state = self.check()  # again, under the lock: another process may have been here
             if state == "missing":  # removed between the mkdir and the lock
                 raise OutputError(f"{self._label()}: disappeared while it was being opened")
+            if self.mode in ("overwrite", "resume") and state == "own":
+                patterns = RUN_PATTERNS if self.kind == "run" else SWEEP_PATTERNS
+                foreign = unlisted(self.path, patterns)
+                if foreign:
+                    raise OutputError(
+                        f"{self._label()}: {quote(foreign[0])}"
+                        f"{f' and {len(foreign) - 1} more' if len(foreign) > 1 else ''} "
+                        f"named like its output, not written by fipy-granular (not in "
+                        f"{LEDGER}); move {'it' if len(foreign) == 1 else 'them'} away or "
+                        "choose another --output")
             if self.mode == "overwrite" and state == "own":
                 try:
                     self._remove_matching(self.path, RUN_PATTERNS if self.kind == "run"
