@@ -460,16 +460,18 @@ class Silo:
             fp[:] = (FEED_SINE, sched.J1, sched.J2, 0, 0, 0, sched.amplitude, sched.omega,
                      2 * math.pi * sched.phase)
         elif isinstance(sched, Table) and sched.interpolation == "linear":
-            tm = 0.5 * (t + b)
-            n, s = sched._split(tm)
-            k = min(sched._row(s), sched.times.size - 2)
+            # the segment's own row is the reference (value and time): the same whatever t
+            # the piece starts from, so pausing inside a segment does not change a bit
+            n, s = sched._split(0.5 * (t + b))
             if s >= sched.times[-1]:  # beyond the table: its last value
-                slopes = (0.0, 0.0)
+                fp[:3] = (FEED_CONSTANT, sched.J1s[-1], sched.J2s[-1])
             else:
+                k = min(sched._row(s), sched.times.size - 2)
                 h = sched.times[k + 1] - sched.times[k]
                 slopes = tuple((j[k + 1] - j[k]) / h for j in (sched.J1s, sched.J2s))
-            J1, J2 = sched.rates(tm)
-            fp[:] = (FEED_LINEAR, J1, J2, slopes[0], slopes[1], tm, 0, 0, 0)
+                t_row = n * sched.period + sched.times[k]
+                fp[:] = (FEED_LINEAR, sched.J1s[k], sched.J2s[k], slopes[0], slopes[1], t_row,
+                         0, 0, 0)
         else:  # piecewise constant: the value inside the piece
             J1, J2 = sched.rates(0.5 * (t + b))
             fp[:3] = (FEED_CONSTANT, J1, J2)

@@ -1,0 +1,51 @@
+"""Pausing a run anywhere does not change a bit, for every kind of feed schedule.
+
+The time controller pauses a run after a number of steps set by the wall
+clock, so a run's result must not depend on where it pauses: a schedule's
+piece handed to the compiled loop may not depend on the time it starts from.
+(A linear table once took its reference time from the midpoint of the piece:
+pausing moved it by one ulp, which grew into different step counts.)
+"""
+
+import numpy as np
+import pytest
+
+from fipy_granular import Silo, presets
+from fipy_granular.feed import Sine, Square, Table
+
+SCHEDULES = {
+    "square": Square(0.6, 0.4, 10.3, duty=0.37, phase=0.21),
+    "sine": Sine(0.5, 0.5, 9.1, amplitude=0.8, phase=0.13),
+    "table-step": Table([0.0, 2.3, 5.0], [1.0, 0.0, 0.3], [0.0, 1.0, 0.2], repeat=True),
+    "table-linear": Table([0.0, 2.3, 5.0], [1.0, 0.0, 0.3], [0.0, 1.0, 0.2],
+                          interpolation="linear", repeat=True),
+    "table-linear-once": Table([0.0, 20.0, 45.0], [1.0, 0.1, 0.6], [0.2, 0.9, 0.4],
+                               interpolation="linear"),  # and constant after t = 45
+}
+
+
+def _silo(feed):
+    return Silo(presets.stratification(), 20.0, 40, 60.0, 120, feed=feed)
+
+
+def _state(silo):
+    return silo.steps, {k: np.array(v, copy=True) for k, v in silo.state().items()}
+
+
+@pytest.mark.parametrize("name", sorted(SCHEDULES))
+def test_a_run_paused_every_few_steps_is_the_uninterrupted_run_bit_for_bit(name):
+    feed = SCHEDULES[name]
+    one = _silo(feed)
+    one.advance(150.0)
+    for every in (1, 7):  # pauses after each step, and inside segments
+        paused = _silo(feed)
+        while paused.t < 150.0:
+            paused.advance(150.0, max_steps=every)
+        steps, state = _state(paused)
+        assert steps == one.steps > 150
+        for key, value in _state(one)[1].items():
+            assert np.array_equal(value, state[key]), (name, every, key)
+    # the poured volume is the schedule's integral exactly (the mass balance holds)
+    for species in one.mass_balance().values():
+        assert abs(species["relative_residual"]) < 1e-11
+
