@@ -211,8 +211,9 @@ def _check_disk(cfg, out):
         return
     free = shutil.disk_usage(probe).free
     if need > free:
-        raise ConfigError(f"run.frames = {cfg['run']['frames']!r}: the output needs about "
-                          f"{need / 1e9:.3g} GB, {probe} has {free / 1e9:.3g} GB free; lower "
+        raise ConfigError(f"run.frames = {cfg['run']['frames']!r}: the output may need "
+                          f"{need / 1e9:.3g} GB (uncompressed), {probe} has "
+                          f"{free / 1e9:.3g} GB free; lower "
                           "run.frames, set run.vtk = false or choose another --output")
 
 
@@ -274,7 +275,9 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
     kind = kind_of(cfg)
     times = frame_times(plan["until"], frames=cfg["run"]["frames"])
     ctl = Controller(silo, times, frames_done=len(frames))
+    wall = silo.wall_time
     silo.advance(silo.t, max_steps=0)  # compile (or load) the kernels before timing
+    silo.wall_time = wall  # the time of stepping only
     progress = _Progress(plan["until"], plan["gamma"],
                          lambda s: kind.progress_text(s, h_start), silo.t, quiet=quiet,
                          stream=stream)
@@ -381,10 +384,11 @@ def dry_run(cfg=None, measure=True):
              f"steps: about {est['steps']:,.0f} (duration "
              f"{kind_of(cfg).until(cfg) * cfg['mixture']['gamma']:.6g} / gamma)",
              f"memory: about {est['memory_bytes'] / 1e6:,.1f} MB",
-             f"disk: {est['frame_bytes'] / 1e6:,.2f} MB per frame x {r['frames'] + 1} frames"
-             f"{'' if r['vtk'] else ' (run.vtk = false: none written)'}, checkpoint "
-             f"{est['checkpoint_bytes'] / 1e6:,.2f} MB; about {est['disk_bytes'] / 1e6:,.1f} MB "
-             "in all"]
+             f"disk: at most {est['frame_bytes'] / 1e6:,.2f} MB per frame x {r['frames'] + 1} "
+             f"frames{'' if r['vtk'] else ' (run.vtk = false: none written)'}, checkpoint "
+             f"{est['checkpoint_bytes'] / 1e6:,.2f} MB; at most "
+             f"{est['disk_bytes'] / 1e6:,.1f} MB in all (uncompressed; the frames are "
+             "compressed, often several times smaller)"]
     if measure:
         cost = measure_cost(cfg)
         total = cost * cells * est["steps"]
@@ -407,7 +411,7 @@ def measure_cost(cfg, seconds=0.3):
                              height=None, ny=None)
         small = resolve(small)
     model, plan = kind_of(cfg).build(small)
-    model.advance(model.t, max_steps=0)  # compile first
+    model.advance(model.t, max_steps=0)  # compile (or load) the kernels before timing
     steps, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds and model.t < plan["until"]:
         steps += model.advance(plan["until"], max_steps=200)

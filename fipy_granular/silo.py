@@ -481,8 +481,10 @@ class Silo:
         d = self.deposit
         mix = self.mixture
         taken = 0
-        while self.t < t_end and taken < max_steps:
-            b, fp = self._piece(self.t, t_end)
+        first = True  # the compiled loop is entered at least once: max_steps=0 compiles it
+        while first or (self.t < t_end and taken < max_steps):
+            first = False
+            b, fp = self._piece(self.t, max(t_end, self.t))
             t, steps, status, where = _advance(
                 self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam, self.dx, mix.v,
                 mix.gamma, fp, self._cfl, self.gamma_dt, self.dt_max,

@@ -306,6 +306,31 @@ def test_dry_run_prints_the_estimate_and_writes_nothing(tmp_path, small, capsys,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["small.toml"]
 
 
+def test_dry_run_time_is_right_within_a_factor_two_in_a_fresh_process(tmp_path):
+    """The dry run's cost per cell and step against the run's own, each in a new process.
+
+    (The measurement once timed the kernels' compilation or loading: a new process was told
+    500 times the real time.)  The dry run gets an empty compile cache, so that it compiles
+    the kernels itself; about 4 s of stepping: the cost is measured on that scale.
+    """
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(SMALL.replace("nx = 60", "nx = 900").replace("length = 30.0", "length = 90.0")
+                   .replace("rise = 6.0", "rise = 2.0") + "pictures = false\nvtk = false\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    dry = subprocess.run([sys.executable, "-m", "fipy_granular", "run", str(cfg), "--dry-run"],
+                         capture_output=True, text=True, timeout=300, env=env)
+    assert (tmp_path / "numba").is_dir()  # compiled there
+    assert dry.returncode == 0, dry.stderr
+    line = next(ln for ln in dry.stdout.splitlines() if ln.startswith("expected time"))
+    predicted = float(line.split("(")[1].split(" ns per cell")[0]) * 1e-9
+    out = tmp_path / "out"
+    run = cli("run", str(cfg), "-o", str(out), "--quiet")
+    assert run.returncode == 0, run.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    actual = metrics["wall_time_s"] / metrics["steps"] / 900  # the stepping alone
+    assert 0.5 * actual <= predicted <= 2.0 * actual, (predicted, actual)
+
+
 def test_steady_prints_a_summary_and_json_on_request(capsys, tmp_path):
     assert main(["steady", "--preset", "case-b"]) == 0
     text = capsys.readouterr().out
