@@ -850,6 +850,13 @@ def _toml_value(v):
     return str(v)
 
 
+def _lab_value(value):
+    """A physical value of a comment: ``2``, or ``[0, 1.5, 3]`` for a list key (feed.times)."""
+    if isinstance(value, list):
+        return "[" + ", ".join(f"{x:.6g}" for x in value) + "]"
+    return f"{value:.6g}"
+
+
 def to_toml(cfg, comments=True):
     """A resolved config as TOML text (units as comments).
 
@@ -862,7 +869,7 @@ def to_toml(cfg, comments=True):
     physical = {}
     if "units" in cfg:
         record = units.record_of(cfg)
-        physical = units.physical_values(record, cfg)
+        physical = units.physical_values(record, cfg, lists=True)  # feed.times ... too
         if comments:
             lines += units.annotate(record) + [""]
     _, schema = schema_of(cfg)
@@ -875,7 +882,7 @@ def to_toml(cfg, comments=True):
                     lines.append(f"# {key} =   # {help_text}")
                 continue
             phys = physical.get(f"{section}.{key}")
-            lab = f" (= {phys['value']:.6g} {phys['unit']})" if phys else ""
+            lab = f" (= {_lab_value(phys['value'])} {phys['unit']})" if phys else ""
             tail = f"  # {help_text}{lab}" if comments else ""
             lines.append(f"{key} = {_toml_value(value)}{tail}")
         lines.append("")

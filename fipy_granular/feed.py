@@ -312,7 +312,7 @@ class Table(_Schedule):
             raise ParameterError(f"feed times = {quote(times)}: must start at 0 and increase")
         for name, j in (("feed J1s", j1), ("feed J2s", j2)):
             if not (np.all(np.isfinite(j)) and np.all(j >= 0)):
-                raise ParameterError(f"{name} = {quote(list(j))}: must be finite and >= 0")
+                raise ParameterError(f"{name} = {quote(j.tolist())}: must be finite and >= 0")
         if interpolation not in ("step", "linear"):
             raise ParameterError(f"feed interpolation = {quote(interpolation)}: must be "
                                  "'step' or 'linear'")
@@ -325,7 +325,7 @@ class Table(_Schedule):
             piece = h * j[:-1] if interpolation == "step" else 0.5 * h * (j[:-1] + j[1:])
             self._cum[a, 1:] = np.cumsum(piece)
         if not self.mean()[0] + self.mean()[1] > 0:
-            raise ParameterError(f"feed J1s = {quote(list(j1))}: the feed is zero throughout")
+            raise ParameterError(f"feed J1s = {quote(j1.tolist())}: the feed is zero throughout")
 
     @property
     def period(self):

@@ -331,7 +331,7 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
     if cfg["run"]["vtk"]:
         _draw(silo, out, kind.final_outputs(silo))
     if cfg["run"]["pictures"]:
-        _draw(silo, out, kind.pictures(silo, frame_means))
+        _draw(silo, out, kind.pictures(silo, frame_means, cfg))
     checkpoint(silo, complete=True)
     return result
 

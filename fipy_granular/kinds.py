@@ -10,6 +10,7 @@ time controller know nothing else of a model, so a new geometry plugs in by
 adding one :class:`Kind` here.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -88,10 +89,15 @@ class Kind:
         from .analysis import run_metrics
         return run_metrics(model, frame_values, config_hash=config_hash)
 
-    def pictures(self, model, frame_values=()):
-        """``[(file name, draw(model, path))]`` written at the end when ``run.pictures``."""
+    def pictures(self, model, frame_values=(), cfg=None):
+        """``[(file name, draw(model, path))]`` written at the end when ``run.pictures``.
+
+        With ``cfg``, the resolved config of the run: if it used physical
+        units (``[units]``), lengths are drawn in mm or cm; else in grain sizes.
+        """
         from .plotting import deposit_figure, profiles_figure
-        return [("deposit.png", deposit_figure), ("profiles.png", profiles_figure)]
+        return _in_units(cfg, [("deposit.png", deposit_figure),
+                               ("profiles.png", profiles_figure)])
 
     def final_outputs(self, model):
         """``[(file name, write(model, path))]`` written at the end with the series."""
@@ -172,12 +178,12 @@ class DrumKind(_VTKKind):
         out["config_hash"] = config_hash
         return _clean(out)
 
-    def pictures(self, model, frame_values=()):
+    def pictures(self, model, frame_values=(), cfg=None):
         from .plotting_drum import animation, drum_figure, segregation_figure
         history = self._history(model, frame_values)
-        return [("drum.png", drum_figure),
-                ("segregation.png", lambda m, path: segregation_figure(history, path)),
-                ("drum.gif", animation)]
+        return (_in_units(cfg, [("drum.png", drum_figure)])
+                + [("segregation.png", lambda m, path: segregation_figure(history, path)),
+                   ("drum.gif", animation)])
 
     def final_outputs(self, model):
         return []
@@ -246,9 +252,10 @@ class CylinderKind(_VTKKind):
         from .cylinder import metrics
         return metrics(model, frame_values, config_hash=config_hash)
 
-    def pictures(self, model, frame_values=()):
+    def pictures(self, model, frame_values=(), cfg=None):
         from .plotting_cylinder import deposit_figure, radial_profiles_figure
-        return [("deposit.png", deposit_figure), ("profiles.png", radial_profiles_figure)]
+        return _in_units(cfg, [("deposit.png", deposit_figure),
+                               ("profiles.png", radial_profiles_figure)])
 
     def final_outputs(self, model):
         from .io.vtk_cylinder import write_3d
@@ -278,6 +285,21 @@ class CylinderKind(_VTKKind):
         seg = result["radial_segregation"]
         return (f"laid phi1 at z = {seg['z']:.3g} d: {seg['phi1_axis']:.3g} (axis side), "
                 f"{seg['phi1_wall']:.3g} (wall side)")
+
+
+def _in_units(cfg, pictures):
+    """``pictures`` (``[(name, draw)]``), each draw given ``units=`` the record of ``cfg``.
+
+    Only a config with physical units (a ``[units]`` section giving the grain
+    size) changes them; otherwise the draw functions come back as they are.
+    """
+    if not (isinstance(cfg, dict) and cfg.get("units")):
+        return pictures
+    from .units import has_units, record_of
+    record = record_of(cfg)
+    if not has_units(record):
+        return pictures
+    return [(name, functools.partial(draw, units=record)) for name, draw in pictures]
 
 
 def _clean(value):

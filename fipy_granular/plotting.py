@@ -3,7 +3,11 @@
 Every picture names the mixture (its label), the percolation strength
 lambda and the feed ``(J_1, J_2)`` (in units of ``v d``) in its title, and
 says which species is which (:func:`species_names`).  Lengths are in grain
-sizes ``d = v / gamma``, angles in degrees.  Each function writes the
+sizes ``d = v / gamma``, angles in degrees; given the ``units`` record of a
+config that used physical units (:func:`fipy_granular.units.record_of`),
+the length axes are in mm, or cm when the axis reaches 10 cm
+(:func:`fipy_granular.units.length_unit`, :func:`length_scale`), and the
+time in the titles is also given in s.  Each function writes the
 picture to ``path`` and returns the matplotlib ``Figure`` (closed; its
 texts can still be read, e.g. ``fig._suptitle.get_text()`` or
 ``fig.axes[0].get_title()``).
@@ -13,7 +17,7 @@ texts can still be read, e.g. ``fig._suptitle.get_text()`` or
 import numpy as np
 
 __all__ = ["deposit_figure", "profiles_figure", "steady_figure", "species_names",
-           "mixture_title"]
+           "mixture_title", "length_scale", "time_note"]
 
 #: a run whose deposit shows at least this many layer pairs at L/2
 #: (:func:`fipy_granular.analysis.layer_measurement`) does not tend to the steady filling
@@ -25,6 +29,43 @@ def _plt():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def length_scale(units=None, extent=None):
+    """The factor and unit of a length axis: ``(1.0, "d")`` in grain units, else mm or cm.
+
+    Parameters
+    ----------
+    units : dict, optional
+        The record of a config's physical scales
+        (:func:`fipy_granular.units.record_of`,
+        :func:`fipy_granular.units.to_grain_units`).  None, or a record
+        without scales, keeps the axis in grain sizes.
+    extent : float, optional
+        The largest length on the axis, in grain sizes: from 10 cm on the
+        axis is in cm (:func:`fipy_granular.units.length_unit`).
+
+    Returns
+    -------
+    factor : float
+        A length in grain sizes times ``factor`` is the length in ``unit``
+        (1.0 without physical scales, so values are unchanged).
+    unit : str
+        ``"d"``, ``"mm"`` or ``"cm"``, for the axis label.
+    """
+    from .units import has_units, length_unit, to_unit
+    if not has_units(units):
+        return 1.0, "d"
+    unit = length_unit(units, extent)
+    return to_unit(units, "length", 1.0, unit), unit
+
+
+def time_note(units, t_gamma):
+    """``" (0.108 s)"``: a time in ``1/gamma`` in seconds, for a title; ``""`` in grain units."""
+    from .units import has_units, to_unit
+    if not has_units(units):
+        return ""
+    return f" ({to_unit(units, 'time', t_gamma, 's'):.4g} s)"
 
 
 def species_names(mixture):
@@ -57,11 +98,26 @@ def mixture_title(mixture, feed, first=None):
     return (f"{head}\nlambda = {mixture.lam:g}, feed J1 = {J1:.4g}, J2 = {J2:.4g} v d")
 
 
-def deposit_figure(silo, path, title=None):
+def deposit_figure(silo, path, title=None, units=None):
     """The deposit's phi_1 in the cross-section, axes in grain sizes, floor in grey.
 
-    ``title`` replaces the first title line (default the mixture's label);
-    lambda, the feed and the time always follow.  Returns the Figure.
+    Parameters
+    ----------
+    silo : Silo
+    path : str or Path
+        Where the picture is written.
+    title : str, optional
+        Replaces the first title line (default the mixture's label); lambda,
+        the feed and the time always follow.
+    units : dict, optional
+        The record of a config that used physical units: both axes in mm
+        (cm from 10 cm on, :func:`length_scale` of the larger of the silo's
+        length and the height shown), the time also in s.  Default: grain
+        sizes, as without ``[units]``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     plt = _plt()
     from matplotlib.colors import ListedColormap
@@ -73,18 +129,20 @@ def deposit_figure(silo, path, title=None):
     phi = np.where(occupied, f["phi1"], np.nan)
     top = float(np.max(silo.h)) / d
     fig, ax = plt.subplots(figsize=(7.5, 7.5 * min(max(top / (dep.length / d), 0.4), 1.2) + 1.0))
-    ext = [0, dep.length / d, 0, dep.height / d]
+    y_top = min(dep.height / d, top * 1.08 + 1)
+    k, unit = length_scale(units, max(dep.length / d, y_top))
+    ext = [0, dep.length / d * k, 0, dep.height / d * k]
     im = ax.imshow(phi, origin="lower", extent=ext, cmap="coolwarm", vmin=0.0, vmax=1.0,
                    interpolation="nearest", aspect="equal")
     floor = np.where(np.isnan(f["fill"]), 1.0, np.nan)
     ax.imshow(floor, origin="lower", extent=ext, cmap=ListedColormap(["0.55"]),
               interpolation="nearest", aspect="equal")
-    ax.plot(silo.x / d, silo.h / d, color="k", lw=0.8, label="static surface")
-    ax.set_ylim(0, min(dep.height / d, top * 1.08 + 1))
-    ax.set_xlabel("x / d  (wall at 0, pour point at L)")
-    ax.set_ylabel("height / d")
-    ax.set_title(f"{mixture_title(mix, silo.feed, title)}, t = {silo.t * mix.gamma:.4g} / gamma",
-                 fontsize=9)
+    ax.plot(silo.x / d * k, silo.h / d * k, color="k", lw=0.8, label="static surface")
+    ax.set_ylim(0, y_top * k)
+    ax.set_xlabel(f"x / {unit}  (wall at 0, pour point at L)")
+    ax.set_ylabel(f"height / {unit}")
+    ax.set_title(f"{mixture_title(mix, silo.feed, title)}, t = {silo.t * mix.gamma:.4g} / gamma"
+                 f"{time_note(units, silo.t * mix.gamma)}", fontsize=9)
     s1, s2 = species_names(mix)
     cb = fig.colorbar(im, ax=ax, shrink=0.8)
     cb.set_label(rf"$\phi_1$: 1 = {s1}, 0 = {s2}", fontsize=8)
@@ -107,7 +165,7 @@ def _steady_or_reason(silo):
     return prof, ""
 
 
-def profiles_figure(silo, path):
+def profiles_figure(silo, path, units=None):
     """h, R_1 and R_2, phi_1 and theta along the slope, with the steady filling.
 
     The steady filling (exact form, :func:`~fipy_granular.steady.steady_fill`)
@@ -117,7 +175,21 @@ def profiles_figure(silo, path):
     are drawn faint and labelled "steady state (reached only without
     layers)"; else as "steady state".  A steady profile
     that cannot be computed (e.g. collision rates cut at zero, no feed) is
-    left out, and the legend says so.  Returns the Figure.
+    left out, and the legend says so.
+
+    Parameters
+    ----------
+    silo : Silo
+    path : str or Path
+        Where the picture is written.
+    units : dict, optional
+        The record of a config that used physical units: x, h and R in mm
+        (each axis in cm from 10 cm on, :func:`length_scale`), the time
+        also in s.  Default: grain sizes, as without ``[units]``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     plt = _plt()
     from .analysis import layer_measurement
@@ -129,7 +201,10 @@ def profiles_figure(silo, path):
     layered = pairs >= STRATIFIED_PAIRS
     tag = "steady state (reached only without layers)" if layered else "steady state"
     sty = dict(ls=":", alpha=0.55) if layered else dict(ls=":")
-    x = silo.x / d
+    kx, ux = length_scale(units, silo.length / d)
+    x = silo.x / d * kx
+    kh, uh = length_scale(units, float(np.max(silo.h)) / d)
+    kr, ur = length_scale(units, float(np.max(np.maximum(silo.R1, silo.R2))) / d)
     fig, axes = plt.subplots(4, 1, figsize=(7, 10), sharex=True)
 
     def note(ax):
@@ -137,25 +212,25 @@ def profiles_figure(silo, path):
             ax.plot([], [], " ", label=reason)
 
     ax = axes[0]
-    ax.plot(x, silo.h / d, "k-", label="h (run)")
+    ax.plot(x, silo.h / d * kh, "k-", label="h (run)")
     if steady is not None:
         # steady shape: integrate tan(theta) from the pour point down, matched there
         tan = np.tan(np.clip(steady.theta, -1.4, 1.4))
         shape = silo.h[-1] - np.concatenate(
             [np.cumsum((tan[1:] + tan[:-1])[::-1] * 0.5 * silo.dx)[::-1], [0.0]])
-        ax.plot(x, shape / d, **{"color": "k", **sty},
+        ax.plot(x, shape / d * kh, **{"color": "k", **sty},
                 label=f"{tag}: shape matched at the pour point")
     note(ax)
-    ax.set_ylabel("h / d")
+    ax.set_ylabel(f"h / {uh}")
     ax.legend(fontsize=7)
     ax = axes[1]
-    ax.plot(x, silo.R1 / d, "C3-", label=rf"$R_1$, {s1} (run)")
-    ax.plot(x, silo.R2 / d, "C0-", label=rf"$R_2$, {s2} (run)")
+    ax.plot(x, silo.R1 / d * kr, "C3-", label=rf"$R_1$, {s1} (run)")
+    ax.plot(x, silo.R2 / d * kr, "C0-", label=rf"$R_2$, {s2} (run)")
     if steady is not None:
-        ax.plot(x, steady.R1 / d, **{"color": "C3", **sty}, label=rf"$R_1$ {tag}")
-        ax.plot(x, steady.R2 / d, **{"color": "C0", **sty}, label=rf"$R_2$ {tag}")
+        ax.plot(x, steady.R1 / d * kr, **{"color": "C3", **sty}, label=rf"$R_1$ {tag}")
+        ax.plot(x, steady.R2 / d * kr, **{"color": "C0", **sty}, label=rf"$R_2$ {tag}")
     note(ax)
-    ax.set_ylabel("R / d")
+    ax.set_ylabel(f"R / {ur}")
     ax.legend(fontsize=7, ncol=2)
     ax = axes[2]
     ax.plot(x, silo.phi1, "k-", label=rf"$\phi_1$, fraction of {s1} at the surface (run)")
@@ -180,10 +255,11 @@ def profiles_figure(silo, path):
     if shown.size:
         ax.set_ylim(shown.min() - 2.0, shown.max() + 2.0)
     ax.set_ylabel(r"$\theta$ (degrees)")
-    ax.set_xlabel("x / d  (wall at 0, pour point at L)")
+    ax.set_xlabel(f"x / {ux}  (wall at 0, pour point at L)")
     ax.legend(fontsize=7)
     fig.suptitle(f"{mixture_title(mix, silo.feed)}\nsurface at t = {silo.t * mix.gamma:.4g} / "
-                 f"gamma; layer pairs at L/2: {pairs}", fontsize=9)
+                 f"gamma{time_note(units, silo.t * mix.gamma)}; layer pairs at L/2: {pairs}",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -2,7 +2,10 @@
 
 matplotlib with the Agg backend (no display needed); the animation is written
 with pillow.  Lengths in grain sizes d, the lab frame with the axis at the
-origin (the drum turns counter-clockwise).
+origin (the drum turns counter-clockwise); given the ``units`` record of a
+config that used physical units (:func:`fipy_granular.units.record_of`),
+the bed's axes are in mm, or cm when the drum reaches 10 cm
+(:func:`fipy_granular.plotting.length_scale`).
 """
 
 import math
@@ -19,36 +22,88 @@ def _plt():
     return plt
 
 
-def draw_drum(ax, model, n=300, title=None):
-    """Draw the bed's phi_1, the free surface and the rolling layer of ``model`` on ``ax``."""
+def _scale(model, units, extent):
+    """The factor from the drum's lengths to the axis unit, and the unit (``"d"`` without units).
+
+    Without physical scales the lengths are drawn as they are (factor 1.0);
+    with them, a length is ``length / grain_size`` grain sizes, then in mm or cm.
+    """
+    from .plotting import length_scale
+    d = model.mixture.grain_size
+    k, unit = length_scale(units, extent / d)
+    return (1.0, unit) if unit == "d" else (k / d, unit)
+
+
+def draw_drum(ax, model, n=300, title=None, units=None):
+    """Draw the bed's phi_1, the free surface and the rolling layer of ``model`` on ``ax``.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    model : Drum
+    n : int
+        Cells of the lab grid across the drum.
+    title : str, optional
+        Default: the time and the rotations.
+    units : dict, optional
+        The record of a config that used physical units: x and y in mm (cm
+        when 1.05 R reaches 10 cm), the time also in s.  Default: grain
+        sizes, as without ``[units]``.
+
+    Returns
+    -------
+    matplotlib.image.AxesImage
+        The bed's image (for a colour bar).
+    """
+    from .plotting import time_note
     d = model
     x, y, phi = d.bed_phi1(n)
-    R = d.radius
+    k, unit = _scale(d, units, 1.05 * d.radius)
+    R = d.radius * k
     im = ax.imshow(phi, origin="lower", extent=(-R, R, -R, R), cmap="coolwarm_r", vmin=0.0,
                    vmax=1.0, interpolation="nearest")
     th = np.linspace(0, 2 * math.pi, 361)
     ax.plot(R * np.cos(th), R * np.sin(th), color="k", lw=1.0)
     h = d.h
     xs, ys = d._lab_of_chord(d.s, h)
+    xs, ys = xs * k, ys * k
     ax.plot(xs, ys, color="k", lw=0.8, label="free surface")
     xr, yr = d._lab_of_chord(d.s, h + d.R1 + d.R2)
+    xr, yr = xr * k, yr * k
     ax.fill(np.concatenate([xs, xr[::-1]]), np.concatenate([ys, yr[::-1]]), color="gold",
             alpha=0.8, lw=0, label="rolling layer")
     ax.set_aspect("equal")
     ax.set_xlim(-1.05 * R, 1.05 * R)
     ax.set_ylim(-1.05 * R, 1.05 * R)
-    ax.set_xlabel("x / d")
-    ax.set_ylabel("y / d")
+    ax.set_xlabel(f"x / {unit}")
+    ax.set_ylabel(f"y / {unit}")
     ax.set_title(title if title is not None else
-                 f"t = {d.t:.4g} / gamma ({d.rotations:.2f} rotations)")
+                 f"t = {d.t:.4g} / gamma{time_note(units, d.t * d.mixture.gamma)} "
+                 f"({d.rotations:.2f} rotations)")
     return im
 
 
-def drum_figure(model, path, n=300):
-    """``drum.png``: the bed coloured by phi_1, with the free surface and the rolling layer."""
+def drum_figure(model, path, n=300, units=None):
+    """``drum.png``: the bed coloured by phi_1, with the free surface and the rolling layer.
+
+    Parameters
+    ----------
+    model : Drum
+    path : str or Path
+        Where the picture is written.
+    n : int
+        Cells of the lab grid across the drum.
+    units : dict, optional
+        The record of a config that used physical units: the axes in mm or
+        cm (:func:`draw_drum`).  Default: grain sizes, as without ``[units]``.
+
+    Returns
+    -------
+    path
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.6, 5.0))
-    im = draw_drum(ax, model, n=n)
+    im = draw_drum(ax, model, n=n, units=units)
     fig.colorbar(im, ax=ax, label="phi_1")
     ax.legend(loc="lower left", fontsize=7)
     fig.tight_layout()

@@ -39,9 +39,10 @@ length                     silo.length, silo.height,    ``l / d``
                            drum.radius,
                            drum.surface_layer,
                            drum.store
-time                       run.duration                 ``t gamma``
-2-D flow rate              feed.J1, feed.J2             ``q / (v d)``; a mass flow
-                                                        first ``q = mdot / (rho gap)``
+time                       run.duration,                ``t gamma``
+                           feed.period, feed.times
+2-D flow rate              feed.J1, feed.J2,            ``q / (v d)``; a mass flow
+                           feed.J1s, feed.J2s           first ``q = mdot / (rho gap)``
 volume flow                feed.Q1, feed.Q2             ``Q / (v d^2)``; a mass flow
                                                         first ``Q = mdot / rho``
 rate                       mixture.x0, mixture.dx12     ``x / gamma``
@@ -52,6 +53,12 @@ angle                      mixture.theta11 ... theta21, degrees (no scale needed
                            drum.angle, drum.slide_angle
 wall time                  run.checkpoint_seconds       seconds (no scale needed)
 =========================  ===========================  ===========================
+
+The list-valued keys of the table feed (``feed.times``, ``feed.J1s``,
+``feed.J2s``: :data:`LIST_KEYS`) are converted element by element, and a
+message names the element (``feed.times[1] = '3 mm': needs a time``).  The
+feed's ``duty``, ``low``, ``amplitude`` and ``phase`` are fractions, plain
+numbers.
 
 Plain numbers always pass unchanged: they are in grain units, with or
 without ``[units]``.  With ``[units]`` the converted config is in grain units,
@@ -73,7 +80,7 @@ import re
 
 from .errors import ConfigError, ParameterError, quote
 
-__all__ = ["KEYS", "UNITS_KEYS", "DISPLAY_UNITS", "DEFAULT_GRAVITY", "registry",
+__all__ = ["KEYS", "LIST_KEYS", "UNITS_KEYS", "DISPLAY_UNITS", "DEFAULT_GRAVITY", "registry",
            "parse_quantity", "to_grain_units", "has_units", "physical_values", "to_physical",
            "to_unit", "physical_metrics", "length_unit", "annotate", "units_section",
            "record_of", "describe_error"]
@@ -88,8 +95,8 @@ KEYS = {
     "cylinder.radius": "length", "cylinder.spout_radius": "length",
     "cylinder.height": "length", "cylinder.surface_layer": "length",
     "drum.radius": "length", "drum.surface_layer": "length", "drum.store": "length",
-    "run.duration": "time",
-    "feed.J1": "flow2d", "feed.J2": "flow2d",
+    "run.duration": "time", "feed.period": "time", "feed.times": "time",
+    "feed.J1": "flow2d", "feed.J2": "flow2d", "feed.J1s": "flow2d", "feed.J2s": "flow2d",
     "feed.Q1": "flow3d", "feed.Q2": "flow3d",
     "mixture.x0": "rate", "mixture.dx12": "rate",
     "drum.omega": "angular_speed",
@@ -98,6 +105,12 @@ KEYS = {
     "drum.angle": "angle", "drum.slide_angle": "angle",
     "run.checkpoint_seconds": "wall_time",
 }
+
+#: the keys of KEYS whose value is a list (the table feed's rows), converted element by element
+LIST_KEYS = ("feed.times", "feed.J1s", "feed.J2s")
+
+#: elements of a list key converted at most (config.resolve refuses longer lists)
+MAX_LIST = 10000
 
 #: keys of the [units] section -> (kind, what the message says it needs)
 UNITS_KEYS = {
@@ -168,6 +181,7 @@ _NUMBER = re.compile(r"\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d{1,4})?)(.*
 _TOKEN = re.compile(r"\s*(?:(\*\*|\^)|([*/()])|([A-Za-z_\u00b5\u03bc\u00b0]+)|(\d+(?:\.\d+)?)"
                     r"|([-+])|([\u00b2\u00b3\u00b9\u2070\u2074-\u2079\u207b]+))")
 _PLAIN = re.compile(r"[A-Za-z0-9_.-]{1,40}")
+_ELEMENT = re.compile(r"([a-z_.0-9A-Z]{1,60})\[(\d{1,6})\]")
 _REGISTRY = None
 
 
@@ -446,7 +460,9 @@ def to_grain_units(raw):
         :data:`KEYS` replaced by its number in grain units (lengths in
         ``d``, times in ``1/gamma``, 2-D flows in ``v d`` (eq. dot_R: ``J_a
         = v R_a``), volume flows in ``v d^2``, rates and angular speeds in
-        units of ``gamma``, angles in degrees); plain numbers unchanged.
+        units of ``gamma``, angles in degrees); plain numbers unchanged.  A
+        list key of :data:`LIST_KEYS` (at most :data:`MAX_LIST` long) has
+        each string element converted, its numbers kept.
         Anything else (a non-table section, a bad type) is left for
         ``resolve`` to report.
     record : dict
@@ -456,7 +472,8 @@ def to_grain_units(raw):
         or ``"collision_rate"``), ``gravity`` (m/s^2 or None),
         ``bulk_density`` (kg/m^3 or None), ``gap`` (m or None), ``units``
         (the ``[units]`` strings as given) and ``given`` (key -> the
-        quantity string, for every key converted).
+        quantity string, for every key converted; for a list key the list
+        as given).
 
     Raises
     ------
@@ -482,6 +499,12 @@ def to_grain_units(raw):
             if name in ("mixture.gamma", "mixture.v"):
                 _check_scale_key(name, value, scales)
                 continue
+            if name in LIST_KEYS:
+                if isinstance(value, list) and len(value) <= MAX_LIST \
+                        and any(isinstance(x, str) for x in value):
+                    out[section][key] = _list_to_grain(name, value, scales)
+                    given[name] = list(value)
+                continue  # not a list (or too long): resolve says what it must be
             if name not in KEYS or not isinstance(value, str):
                 continue
             q = parse_quantity(value, name)
@@ -493,6 +516,19 @@ def to_grain_units(raw):
     record["units"] = given_units
     record["given"] = given
     return out, record
+
+
+def _list_to_grain(name, values, scales):
+    """A list key's elements in grain units: each string converted (``name[k]`` in the
+    messages), anything else (a plain number in grain units, a bad type) kept for resolve."""
+    kind = KEYS[name]
+    out = []
+    for k, x in enumerate(values):
+        if isinstance(x, str):
+            where = f"{name}[{k}]"
+            x = _to_grain(parse_quantity(x, where), kind, where, x, scales)
+        out.append(x)
+    return out
 
 
 def _check_scale_key(name, value, scales):
@@ -569,7 +605,7 @@ def to_physical(record, name, value_in_grain_units):
     return to_unit(record, kind, value_in_grain_units, unit), unit
 
 
-def physical_values(record, resolved_cfg):
+def physical_values(record, resolved_cfg, lists=False):
     """The physical value of every dimensional key of a resolved config, in SI units.
 
     Returns ``{"silo.length": {"value": 0.3, "unit": "m", "grain": 375.0,
@@ -580,32 +616,50 @@ def physical_values(record, resolved_cfg):
     ``units.grain_size``, ``units.rolling_speed``, ``units.collision_rate``
     (and ``units.bulk_density``, ``units.gap``, ``units.gravity`` when
     used).  Empty without physical scales.
+
+    The list keys of :data:`LIST_KEYS` (the table feed's ``times``, ``J1s``,
+    ``J2s``) are left out unless ``lists``; then their ``value``, ``grain``
+    (and ``mass_flow`` ``value``) are lists, element by element.
     """
     if not has_units(record):
         return {}
     out = {}
+    rho, gap = record.get("bulk_density"), record.get("gap")
     for name, kind in KEYS.items():
         if kind in ("angle", "wall_time"):
             continue
         section, key = name.split(".")
         value = (resolved_cfg.get(section) or {}).get(key) \
             if isinstance(resolved_cfg, dict) else None
-        if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+        if name in LIST_KEYS:
+            if not lists or not isinstance(value, list) or not value \
+                    or not all(_is_number(x) for x in value):
+                continue
+            grain = [float(x) for x in value]
+        elif not _is_number(value):
             continue
-        si = _snap(float(value) * _si_factor(record, kind))
-        entry = dict(value=si, unit=_KINDS[kind][0], grain=float(value),
-                     grain_unit=_GRAIN[kind][0])
-        rho, gap = record.get("bulk_density"), record.get("gap")
-        if kind == "flow2d" and rho is not None and gap is not None:
-            entry["mass_flow"] = dict(value=_snap(si * rho * gap), unit="kg/s")
-        elif kind == "flow3d" and rho is not None:
-            entry["mass_flow"] = dict(value=_snap(si * rho), unit="kg/s")
+        else:
+            grain = float(value)
+        factor = _si_factor(record, kind)
+        si = [_snap(x * factor) for x in grain] if isinstance(grain, list) \
+            else _snap(grain * factor)
+        entry = dict(value=si, unit=_KINDS[kind][0], grain=grain, grain_unit=_GRAIN[kind][0])
+        mass = rho * gap if kind == "flow2d" and rho is not None and gap is not None else \
+            rho if kind == "flow3d" and rho is not None else None
+        if mass is not None:
+            entry["mass_flow"] = dict(value=[_snap(x * mass) for x in si]
+                                      if isinstance(si, list) else _snap(si * mass),
+                                      unit="kg/s")
         out[name] = entry
     for key, unit in (("grain_size", "m"), ("rolling_speed", "m/s"), ("collision_rate", "1/s"),
                       ("bulk_density", "kg/m^3"), ("gap", "m"), ("gravity", "m/s^2")):
         if record.get(key) is not None:
             out[f"units.{key}"] = dict(value=float(record[key]), unit=unit)
     return out
+
+
+def _is_number(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
 def physical_metrics(record, metrics):
@@ -653,6 +707,13 @@ def _fmt(x):
     return f"{x:.6g}"
 
 
+def _fmt_list(values, limit=10):
+    """``[a, b, c]`` of numbers in ``_fmt``; a long list by its first ``limit`` and its length."""
+    head = ", ".join(_fmt(float(x)) for x in values[:limit])
+    more = f", ... ({len(values)} values)" if len(values) > limit else ""
+    return f"[{head}{more}]"
+
+
 def annotate(record):
     """Comment lines (each starting ``# ``) showing the physical and the grain-unit forms.
 
@@ -666,10 +727,12 @@ def annotate(record):
     lines = []
     if has_units(record):
         d, v, gamma = record["grain_size"], record["rolling_speed"], record["collision_rate"]
-        how = {"gravity": f"v = sqrt(g d), g = {_fmt(record['gravity'])} m/s^2: the "
-                          "package's assumption",
-               "rolling_speed": "v = units.rolling_speed",
+        # (g is None when v is given: format it only for the default v = sqrt(g d))
+        how = {"rolling_speed": "v = units.rolling_speed",
                "collision_rate": "v = gamma d, gamma = units.collision_rate"}
+        if record["speed_from"] == "gravity":
+            how["gravity"] = (f"v = sqrt(g d), g = {_fmt(record['gravity'])} m/s^2: the "
+                              "package's assumption")
         lines.append("# Physical units ([units]); the values below are in grain units:")
         lines.append(f"#   grain size d = {_fmt(d * 1e3)} mm, rolling speed v = "
                      f"{_fmt(v * 1e3)} mm/s")
@@ -689,14 +752,18 @@ def annotate(record):
     given = record.get("given") or {}
     if given:
         lines.append("# Given as quantities:")
+        scales = record if has_units(record) else None
         for name, text in given.items():
             kind = KEYS[name]
             try:
-                q = parse_quantity(text, name)
-                grain = _to_grain(q, kind, name, text, record if has_units(record) else None)
-            except ConfigError:  # a record not made by to_grain_units
+                if name in LIST_KEYS:
+                    grain = _list_to_grain(name, text, scales)
+                    shown = _fmt_list(grain)
+                else:
+                    shown = _fmt(_to_grain(parse_quantity(text, name), kind, name, text, scales))
+            except (ConfigError, TypeError, ValueError):  # a record not made by to_grain_units
                 continue
-            lines.append(f"#   {name} = {quote(text)} = {_fmt(grain)} {_GRAIN[kind][0]}")
+            lines.append(f"#   {name} = {quote(text)} = {shown} {_GRAIN[kind][0]}")
     return lines
 
 
@@ -746,6 +813,11 @@ def describe_error(record, message):
     given = (record or {}).get("given") or {}
     head, sep, tail = str(message).partition(": ")
     name = head.split(" = ", 1)[0]
-    if not sep or name not in given or " = " not in head:
+    text = given.get(name)
+    element = _ELEMENT.fullmatch(name)
+    if text is None and element and isinstance(given.get(element.group(1)), list):
+        items, k = given[element.group(1)], int(element.group(2))  # "feed.times[1] = ..."
+        text = items[k] if k < len(items) and isinstance(items[k], str) else None
+    if not sep or text is None or " = " not in head:
         return message
-    return f"{head} (given as {quote(given[name])}): {tail}"
+    return f"{head} (given as {quote(text)}): {tail}"

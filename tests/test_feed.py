@@ -284,3 +284,196 @@ def test_a_square_feed_through_the_command_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(cfg.read_text().replace("period = 16.0", "period = 16.0\namplitude = 0.5"))
     assert main(["run", str(bad), "-o", str(tmp_path / "o"), "--quiet"]) == 2
+
+
+# ------------------------------------------------------------------ schedules in lab units
+_D = 0.8e-3                      # m: units.grain_size
+_V = (9.81 * _D) ** 0.5          # m/s: the default v = sqrt(g d)
+_GAMMA = _V / _D                 # 1/s
+
+SQUARE_GRAIN = """
+[mixture]
+preset = "stratification"
+[silo]
+length = 30.0
+nx = 60
+[feed]
+kind = "square"
+J1 = 1.0
+J2 = 0.6
+period = 12.0
+duty = 0.4
+low = 0.25
+phase = 0.1
+[run]
+rise = 6.0
+frames = 4
+"""
+
+# the same fill in lab units, computed from the grain-unit values with d and v:
+# t [s] = t / gamma, J [cm^2/s] = J v d 1e4, L [mm] = L d 1e3
+SQUARE_LAB = f"""
+[units]
+grain_size = "0.8 mm"
+[mixture]
+preset = "stratification"
+[silo]
+length = "24 mm"
+nx = 60
+[feed]
+kind = "square"
+J1 = "{1.0 * _V * _D * 1e4!r} cm^2/s"
+J2 = "{0.6 * _V * _D * 1e6!r} mm^2/s"
+period = "{12.0 / _GAMMA!r} s"
+duty = 0.4
+low = 0.25
+phase = 0.1
+[run]
+rise = "4.8 mm"
+frames = 4
+"""
+
+
+def test_a_square_feed_in_lab_units_is_the_same_run(tmp_path):
+    import json
+    import tomllib
+
+    from fipy_granular.cli import main
+    from fipy_granular.config import load, resolve, to_toml
+    from fipy_granular.io import load_checkpoint
+    a, b = resolve(tomllib.loads(SQUARE_GRAIN)), resolve(tomllib.loads(SQUARE_LAB))
+    assert b["units"] and "units" not in a
+    for key in ("J1", "J2", "period", "duty", "low", "phase"):
+        assert isinstance(b["feed"][key], float), key
+        assert b["feed"][key] == pytest.approx(a["feed"][key], rel=1e-12, abs=0.0), key
+    for section in ("silo", "run"):
+        for key, value in a[section].items():
+            if isinstance(value, float):
+                assert b[section][key] == pytest.approx(value, rel=1e-12, abs=0.0), key
+    # written back with both forms: the grain-unit period, and in the comment seconds
+    text = to_toml(b)
+    line = next(x for x in text.splitlines() if x.startswith("period = "))
+    assert line.startswith(f"period = {b['feed']['period']!r}")
+    assert line.endswith(f"(= {12.0 / _GAMMA:.6g} s)")
+    again = tmp_path / "again.toml"
+    again.write_text(text)
+    assert load(again) == b
+    # and the runs: the same steps and state
+    (tmp_path / "grain.toml").write_text(SQUARE_GRAIN)
+    (tmp_path / "lab.toml").write_text(SQUARE_LAB)
+    oa, ob = tmp_path / "a", tmp_path / "b"
+    assert main(["run", str(tmp_path / "grain.toml"), "-o", str(oa), "--quiet"]) == 0
+    assert main(["run", str(tmp_path / "lab.toml"), "-o", str(ob), "--quiet"]) == 0
+    sa, sb = load_checkpoint(oa / "checkpoint.npz")[0], load_checkpoint(ob / "checkpoint.npz")[0]
+    assert sa["steps"] == sb["steps"]
+    for k in ("h", "R1", "R2", "vol1", "vol2"):
+        np.testing.assert_allclose(sa[k], sb[k], rtol=0, atol=1e-12)
+    ma, mb = (json.loads((d / "metrics.json").read_text()) for d in (oa, ob))
+    for sp in ("species1", "species2"):
+        for k in ("poured", "rolling", "deposited"):
+            assert mb["mass_balance"][sp][k] == pytest.approx(ma["mass_balance"][sp][k],
+                                                              rel=1e-12, abs=0.0), (sp, k)
+    assert mb["config_physical"]["feed.period"]["value"] == pytest.approx(12.0 / _GAMMA,
+                                                                         rel=1e-12)
+
+
+def test_a_table_feed_in_lab_units_resolves_to_grain_units():
+    from fipy_granular.config import feed_schedule, resolve, to_toml
+    rho, gap = 1500.0, 5e-3
+    raw = {"units": {"grain_size": "0.8 mm", "bulk_density": "1500 kg/m^3", "gap": "5 mm"},
+           "mixture": {"preset": "stratification"}, "silo": {"length": 30.0, "nx": 60},
+           "feed": {"kind": "table", "times": ["0 s", "0.25 s", "600 ms", 90.0],
+                    "J1s": ["1 cm^2/s", "40 mm^2/s", 0.5, "0 m^2/s"],
+                    "J2s": [0.25, "15 g/s", "0.9 kg/min", 0.5],
+                    "interpolation": "linear", "repeat": True},
+           "run": {"rise": 6.0, "frames": 2}}
+    cfg = resolve(raw)
+    f = cfg["feed"]
+    # by hand: t_grain = t_s gamma = t_s v / d, J = q / (v d), q = mdot / (rho gap)
+    times = [0.0, 0.25 * _V / _D, 0.6 * _V / _D, 90.0]
+    J1s = [1e-4 / (_V * _D), 40e-6 / (_V * _D), 0.5, 0.0]
+    J2s = [0.25, 0.015 / (rho * gap) / (_V * _D), 0.9 / 60 / (rho * gap) / (_V * _D), 0.5]
+    for key, want in (("times", times), ("J1s", J1s), ("J2s", J2s)):
+        assert f[key] == pytest.approx(want, rel=1e-12, abs=0.0), key
+        assert all(type(x) is float for x in f[key]), key
+    sched = feed_schedule(cfg)
+    assert isinstance(sched, Table) and sched.times.tolist() == f["times"]
+    # written back: the grain-unit lists, and in the comment the same rows in SI units
+    line = next(x for x in to_toml(cfg).splitlines() if x.startswith("times = "))
+    assert line.startswith(f"times = {f['times']!r}")
+    assert line.endswith(f"(= [0, 0.25, 0.6, {90.0 / _GAMMA:.6g}] s)")
+
+
+_LAB_FEED = {"units": {"grain_size": "0.8 mm"}, "silo": {"length": 10.0, "nx": 20},
+             "run": {"rise": 2.0, "frames": 2, "vtk": False, "pictures": False}}
+
+
+@pytest.mark.parametrize("feed, start", [
+    ({"kind": "square", "period": "-2 s"}, "feed.period = -"),
+    ({"kind": "square", "period": "0 s"}, "feed.period = 0.0 (given as '0 s'): must be > 0"),
+    ({"kind": "sine", "period": "nan s", "amplitude": 0.5}, "feed.period = 'nan s': not a "
+                                                            "quantity"),
+    ({"kind": "square", "period": "3 mm"}, "feed.period = '3 mm': needs a time"),
+    ({"kind": "square", "period": "1e999 s"}, "feed.period = '1e999 s': must be finite"),
+    ({"kind": "square", "period": "2 s", "duty": "0.5 s"}, "feed.duty = '0.5 s': must be a "
+                                                           "number"),
+    ({"kind": "table", "times": ["0 s", "3 mm", "2 s"], "J1s": [1, 1, 1], "J2s": [1, 1, 1]},
+     "feed.times[1] = '3 mm': needs a time"),
+    ({"kind": "table", "times": ["0 s", "1 s", "nan s"], "J1s": [1, 1, 1], "J2s": [1, 1, 1]},
+     "feed.times[2] = 'nan s': not a quantity"),
+    ({"kind": "table", "times": ["0 s", "2 s", "1 s"], "J1s": [1, 1, 1], "J2s": [1, 1, 1]},
+     "feed.times = "),
+    ({"kind": "table", "times": ["-1 s", "2 s"], "J1s": [1, 1], "J2s": [1, 1]},
+     "feed.times = "),
+    ({"kind": "table", "times": [0, "1 s"], "J1s": ["1 cm^2/s", "2 s"], "J2s": [1, 1]},
+     "feed.J1s[1] = '2 s': needs area per time"),
+    ({"kind": "table", "times": [0, "1 s"], "J1s": [1, 1], "J2s": [1, "-1 cm^2/s"]},
+     "feed.J2s = "),
+    ({"kind": "table", "times": ["0 s", True], "J1s": [1, 1], "J2s": [1, 1]},
+     "feed.times[1] = True: must be a number"),
+    ({"kind": "table", "times": ["0 s"] * 10001, "J1s": [1, 1], "J2s": [1, 1]},
+     "feed.times = ['0 s', "),   # too long to convert: refused by resolve, fast
+])
+def test_bad_feed_quantities_name_the_key(feed, start):
+    import time
+
+    from fipy_granular.config import ConfigError, resolve
+    t0 = time.perf_counter()
+    with pytest.raises((ConfigError, ParameterError)) as err:
+        resolve({**_LAB_FEED, "feed": feed})
+    msg = str(err.value)
+    assert msg.startswith(start) and "\n" not in msg and len(msg) < 400, msg
+    assert time.perf_counter() - t0 < 2.0
+    key = start.split(" = ")[0]
+    if "[" not in key and " = '" not in start and "'0 s', " not in start:
+        # checked in grain units: the message shows the string given too
+        assert "(given as " in msg, msg
+
+
+@pytest.mark.parametrize("feed_toml, key", [
+    ('kind = "square"\nperiod = "-2 s"', "feed.period"),
+    ('kind = "square"\nperiod = "3 mm"', "feed.period = '3 mm'"),
+    ('kind = "table"\ntimes = ["0 s", "1 s", "3 mm"]\nJ1s = [1, 1, 1]\nJ2s = [1, 1, 1]',
+     "feed.times[2] = '3 mm'"),
+])
+def test_bad_feed_quantities_through_the_command_line(tmp_path, capsys, feed_toml, key):
+    from fipy_granular.cli import main
+    path = tmp_path / "bad.toml"
+    path.write_text('[units]\ngrain_size = "0.8 mm"\n[silo]\nlength = 10.0\nnx = 20\n'
+                    f'[feed]\n{feed_toml}\n[run]\nrise = 2.0\nframes = 2\n')
+    out = tmp_path / "never"
+    assert main(["run", str(path), "-o", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and key in err and "Traceback" not in err, err
+    assert not out.exists()
+
+
+def test_a_bad_feed_element_in_a_subprocess_exits_2_without_traceback(tmp_path):
+    from tests.conftest import cli
+    path = tmp_path / "bad.toml"
+    path.write_text('[units]\ngrain_size = "0.8 mm"\n[feed]\nkind = "table"\n'
+                    'times = ["0 s", "2 cm^2/s"]\nJ1s = [1, 1]\nJ2s = [1, 1]\n')
+    res = cli("run", str(path), "--output", str(tmp_path / "never"))
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "feed.times[1] = '2 cm^2/s': needs a time" in lines[0], res.stderr

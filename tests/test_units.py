@@ -400,3 +400,111 @@ def test_record_of_a_resolved_config_and_error_hint():
     assert msg.startswith("silo.length = 1250000.0 (given as '1 km'): must lie in"), msg
     assert units.describe_error(rec, "run.frames = 0: must lie in [1, 10000]") == \
         "run.frames = 0: must lie in [1, 10000]"
+
+
+# ------------------------------------------------------------------ the feed schedules' keys
+def test_feed_schedule_keys_convert_element_by_element():
+    raw = {"units": UNITS_MASS,
+           "feed": {"kind": "table", "times": ["0 s", "250 ms", 90.0, "1.5 min"],
+                    "J1s": ["2 cm^2/s", 0.5, "15 g/s", "0 mm^2/s"],
+                    "J2s": [0.25, "0.9 kg/min", "200 mm²/s", 1.0],
+                    "period": "2 s", "duty": 0.3, "phase": 0.5, "amplitude": 0.2, "low": 0.1}}
+    before = copy.deepcopy(raw)
+    out, rec = units.to_grain_units(raw)
+    assert raw == before
+    f = out["feed"]
+    # times t gamma, plain numbers kept (grain units), rates q / (v d), mass flows first
+    # q = mdot / (rho gap); by hand from d, v = sqrt(g d)
+    expect_t = [0.0, 0.25 * GAMMA, 90.0, 90.0 * GAMMA]
+    expect_j1 = [2e-4 / (V * D), 0.5, 0.015 / (RHO * GAP) / (V * D), 0.0]
+    expect_j2 = [0.25, 0.9 / 60 / (RHO * GAP) / (V * D), 2e-4 / (V * D), 1.0]
+    for got, want in ((f["times"], expect_t), (f["J1s"], expect_j1), (f["J2s"], expect_j2)):
+        assert len(got) == len(want) and all(close(a, b) for a, b in zip(got, want)), got
+    assert f["times"][2] == 90.0 and f["J1s"][1] == 0.5 and f["J2s"][3] == 1.0  # untouched
+    assert close(f["period"], 2.0 * GAMMA)
+    # the fractions stay plain numbers
+    assert (f["duty"], f["phase"], f["amplitude"], f["low"]) == (0.3, 0.5, 0.2, 0.1)
+    assert rec["given"]["feed.times"] == ["0 s", "250 ms", 90.0, "1.5 min"]
+    assert rec["given"]["feed.period"] == "2 s"
+    # an exact decimal stays exact: 0.1 s at gamma = 125 1/s is 12.5
+    out = grain({"units": {"grain_size": "0.8 mm", "rolling_speed": "0.1 m/s"},
+                 "feed": {"times": ["0 s", "0.1 s"], "period": "0.3 s"}})
+    assert out["feed"] == {"times": [0.0, 12.5], "period": 37.5}
+    # lists of plain numbers, and non-lists, are left for resolve
+    assert grain({"units": UNITS, "feed": {"times": [0, 1.5]}})["feed"]["times"] == [0, 1.5]
+    assert grain({"units": UNITS, "feed": {"times": "2 s"}})["feed"]["times"] == "2 s"
+
+
+@pytest.mark.parametrize("key, value, start", [
+    ("period", "3 mm", "feed.period = '3 mm': needs a time"),
+    ("period", "2", "feed.period = '2': needs a time, with its unit (a plain number, unquoted, "
+                    "is in 1/gamma)"),
+    ("period", "nan s", "feed.period = 'nan s': not a quantity"),
+    ("period", "1e307 s", "feed.period = '1e307 s': out of range in grain units"),
+    ("times", ["0 s", "3 mm"], "feed.times[1] = '3 mm': needs a time"),
+    ("times", [0.0, 1.0, "inf s"], "feed.times[2] = 'inf s': not a quantity"),
+    ("times", ["0 s", "2 furlongz"], "feed.times[1] = '2 furlongz': unknown unit"),
+    ("J1s", ["1 cm^2/s", "2 s"], "feed.J1s[1] = '2 s': needs area per time (2-D flow rate) "
+                                 "or mass per time"),
+    ("J2s", [1.0, "3 cm^3/s"], "feed.J2s[1] = '3 cm^3/s': needs area per time"),
+    ("J1s", ["15 g/s", 1.0], "feed.J1s[0] = '15 g/s': a mass flow needs units.bulk_density "
+                             "and units.gap"),
+])
+def test_feed_schedule_keys_wrong_dimensions_name_the_element(key, value, start):
+    with pytest.raises(ConfigError) as err:
+        grain({"units": UNITS, "feed": {key: value}})
+    assert str(err.value).startswith(start), str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_feed_schedule_quantities_need_the_grain_size():
+    with pytest.raises(ConfigError, match=r"^feed\.period = '2 s': a quantity needs "
+                                          r"units\.grain_size"):
+        grain({"feed": {"period": "2 s"}})
+    with pytest.raises(ConfigError, match=r"^feed\.times\[1\] = '1 s': a quantity needs "
+                                          r"units\.grain_size"):
+        grain({"feed": {"times": [0, "1 s"]}})
+
+
+def test_feed_lists_both_forms_and_error_hint():
+    raw = {"units": UNITS_MASS, "feed": {"kind": "table", "times": ["0 s", "0.5 s"],
+                                         "J1s": ["2 cm^2/s", 0.5], "J2s": [0.5, 0.5]}}
+    out, rec = units.to_grain_units(raw)
+    # physical_values: scalars only unless asked for the lists (job.py formats values as numbers)
+    assert "feed.times" not in units.physical_values(rec, out)
+    phys = units.physical_values(rec, out, lists=True)
+    assert phys["feed.times"]["unit"] == "s" and phys["feed.times"]["grain_unit"] == "1/gamma"
+    assert all(close(a, b) for a, b in zip(phys["feed.times"]["value"], [0.0, 0.5]))
+    assert all(close(a, b) for a, b in zip(phys["feed.J1s"]["value"], [2e-4, 0.5 * V * D]))
+    assert close(phys["feed.J1s"]["mass_flow"]["value"][0], 2e-4 * RHO * GAP)
+    text = "\n".join(units.annotate(rec))
+    assert f"feed.times = ['0 s', '0.5 s'] = [0, {0.5 * GAMMA:.6g}] 1/gamma" in text
+    # a message of resolve naming the list, or one element, shows what was given
+    assert units.describe_error(rec, "feed.times = [0.0, 55.4]: must start at 0") == \
+        "feed.times = [0.0, 55.4] (given as ['0 s', '0.5 s']): must start at 0"
+    assert units.describe_error(rec, "feed.times[1] = 55.4: too large") == \
+        "feed.times[1] = 55.4 (given as '0.5 s'): too large"
+    assert units.describe_error(rec, "feed.J1s[1] = 0.5: too large") == \
+        "feed.J1s[1] = 0.5: too large"   # a plain number: nothing to add
+
+
+@pytest.mark.parametrize("speed", [{"rolling_speed": "0.1 m/s"}, {"collision_rate": "120 1/s"}])
+def test_annotate_with_a_given_speed(speed):
+    """annotate formatted g even when v was given (g None): a TypeError, so to_toml of any
+    config with units.rolling_speed or units.collision_rate failed."""
+    _, rec = units.to_grain_units({"units": {**UNITS, **speed}, "feed": {"period": "1 s"}})
+    text = "\n".join(units.annotate(rec))
+    assert "v = units.rolling_speed" in text or "gamma = units.collision_rate" in text
+    assert f"feed.period = '1 s' = {_fmt6(rec['collision_rate'])} 1/gamma" in text
+
+
+def _fmt6(x):
+    return f"{x:.6g}"
+
+
+def test_the_cylinder_has_no_feed_schedule():
+    """The cylinder's [feed] is Q1, Q2 only (volume per time): schedules do not apply."""
+    with pytest.raises(ConfigError, match=r"^feed\.kind: unknown key"):
+        config.resolve({"cylinder": {}, "feed": {"kind": "square", "period": 10.0}})
+    with pytest.raises(ConfigError, match=r"^feed\.period"):
+        config.resolve({"units": UNITS, "cylinder": {}, "feed": {"period": "1 s"}})
