@@ -1048,10 +1048,8 @@ _CYL = {
 }
 CYLINDER_SCHEMA = {"mixture": SCHEMA["mixture"], "cylinder": _CYL["cylinder"],
                    "feed": _CYL["feed"],
-                   # the cylinder steps with the reference (explicit) scheme only
                    "run": {k: v for k, v in SCHEMA["run"].items()
-                           if k not in ("stepping", "fast_cfl", "fast_uphill", "output",
-                                        "precision", "fields")}}
+                           if k not in ("output", "precision", "fields")}}
 
 
 def _estimate_cylinder(cfg):
@@ -1062,7 +1060,16 @@ def _estimate_cylinder(cfg):
     p = plan(cfg)
     dr = (c["radius"] - c["spout_radius"]) / c["nr"]
     R_s = sum(p["feed"]) / (2 * math.pi * c["spout_radius"])  # rolling thickness at the spout
-    dt = min(r["cfl"] * dr, r["gamma_dt"], r["cfl"] * dr / max(R_s, 1e-300))
+    if r["stepping"] == "fast":  # surface.cylindrical.fast_dt, with _steps' 0.75 of the limit
+        rs = c["spout_radius"]
+        outflow = 2 * (rs + dr) / (2 * rs + dr)  # the spout ring's outer face over its area
+        m = cfg["mixture"]
+        theta = math.radians(0.5 * (m["theta11"] + m["theta22"]))
+        cos2 = 1.0 if c["small_angle"] else math.cos(theta) ** 2
+        dt = 0.75 * min(r["fast_cfl"] * dr / outflow,
+                        r["fast_uphill"] * dr / max(R_s * cos2, 1e-300))
+    else:
+        dt = min(r["cfl"] * dr, r["gamma_dt"], r["cfl"] * dr / max(R_s, 1e-300))
     out["steps"] = int(math.ceil(p["duration"] / dt))
     return out
 
@@ -1090,7 +1097,11 @@ def _resolve_cylinder(cfg, base_dir=None):
               ("run.rise", 0 < r["rise"] <= lim["rise"], f"must lie in (0, {lim['rise']:g}]"),
               ("run.duration", r["duration"] is None or 0 < r["duration"] <= lim["duration"],
                f"must lie in (0, {lim['duration']:g}] (1/gamma)"),
-              ("run.backend", r["backend"] in ("numba", "fipy"), "must be 'numba' or 'fipy'")]
+              ("run.backend", r["backend"] in ("numba", "fipy"), "must be 'numba' or 'fipy'"),
+              ("run.stepping", r["stepping"] in ("fast", "reference"),
+               "must be 'fast' or 'reference'"),
+              ("run.fast_cfl", 0 < r["fast_cfl"] <= 1, "must lie in (0, 1]"),
+              ("run.fast_uphill", 0 < r["fast_uphill"] <= 1, "must lie in (0, 1]")]
     _common_run_checks(cfg, checks)
     for key in ("Q1", "Q2"):  # default: one grain layer per unit length of the spout's rim
         f[key] = math.pi * c["spout_radius"] if f[key] is None else f[key]

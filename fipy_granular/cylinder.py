@@ -84,7 +84,8 @@ OK, PAUSED, FULL, BROKEN = 0, 1, 2, 3
 @njit(cache=True)
 def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, top,
                table, lam, dr, v, gamma, cfl, gamma_dt, dt_max, small_angle, layer_volume,
-               t, t_end, theta, phi1, G1, G2, q1, q2):
+               t, t_end, theta, phi1, G1, G2, q1, q2, fast, cfl_uphill, Q1, Q2, face_area,
+               area, work):
     """Everything of a step but the update (as :func:`fipy_granular.silo._begin_step`).
 
     The upwinded downhill angle (Rouy-Tourin, eq. dot_h), the surface
@@ -92,7 +93,12 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
     stable step landing on ``t_end`` and the settling with the deposit.  The
     deposit's books are per unit area, so the proposed exchange of ring i is
     ``Gamma_a dt`` (a thickness).  On return ``G1, G2`` hold the rates
-    actually carried out.
+    actually carried out.  With ``fast`` the exchange is integrated exactly
+    over the step (:func:`fipy_granular.surface.cylindrical.exact_exchange`)
+    and the step is that of :func:`fipy_granular.surface.cylindrical.fast_dt`
+    (``cfl`` the outflow limit, ``cfl_uphill`` the uphill one); without, the
+    explicit rates and :func:`~fipy_granular.surface.kernel.stable_dt`, bit
+    for bit as before.  ``work`` is scratch of size ``2 (nr + 1)``.
 
     Returns
     -------
@@ -102,11 +108,18 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
     n = h.shape[0]
     downhill_angle(h, dr, small_angle, theta)
     surface_composition(layer1, layer2, R1, R2, phi1)
-    fastest = exchange_rates(theta, phi1, R1, R2, table, _THETA_MAX, lam, G1, G2)
-    dt = land_on(t, min(stable_dt(R1, R2, dr, v, gamma, cfl, gamma_dt, fastest), dt_max), t_end)
-    for i in range(n):
-        q1[i] = G1[i] * dt
-        q2[i] = G2[i] * dt
+    if fast:
+        dt = land_on(t, min(ck.fast_dt(h, R1, R2, dr, v, gamma, cfl, cfl_uphill, face_area,
+                                       area, small_angle), dt_max), t_end)
+        ck.exact_exchange(h, theta, phi1, R1, R2, table, _THETA_MAX, lam, dt, v, Q1, Q2,
+                          face_area, area, work, q1, q2)
+    else:
+        fastest = exchange_rates(theta, phi1, R1, R2, table, _THETA_MAX, lam, G1, G2)
+        dt = land_on(t, min(stable_dt(R1, R2, dr, v, gamma, cfl, gamma_dt, fastest), dt_max),
+                     t_end)
+        for i in range(n):
+            q1[i] = G1[i] * dt
+            q2[i] = G2[i] * dt
     bad = exchange_all(q1, q2, t + dt, layer_volume, layer1, layer2, layert,
                        vol1, vol2, tsum, cap, colvol, top, G1, G2)
     for i in range(n):
@@ -118,7 +131,7 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
 @njit(cache=True)
 def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, top,
             table, lam, dr, v, gamma, Q1, Q2, face_area, area, cfl, gamma_dt, dt_max,
-            small_angle, layer_volume, t, t_end, max_steps):
+            small_angle, layer_volume, t, t_end, max_steps, fast, cfl_uphill):
     """Compiled loop: step from t until t_end or max_steps; returns (t, steps, status, where).
 
     status 0: reached ``t_end``, 1: paused, 2: the deposit overflowed, 3: broken state.
@@ -135,7 +148,8 @@ def _advance(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol, t
     while t < t_end and steps < max_steps:
         dt, bad = _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol,
                               top, table, lam, dr, v, gamma, cfl, gamma_dt, dt_max, small_angle,
-                              layer_volume, t, t_end, theta, phi1, G1, G2, q1, q2)
+                              layer_volume, t, t_end, theta, phi1, G1, G2, q1, q2, fast,
+                              cfl_uphill, Q1, Q2, face_area, area, work)
         if bad >= 0:
             return t, steps, 2, bad
         ck.update_surface(h, R1, R2, G1, G2, dt, v, Q1, Q2, face_area, area, work)
@@ -278,12 +292,20 @@ class CylindricalSilo:
         Floor height at the ring centres (or a function of r); default flat.
     backend : {"numba", "fipy"}
     cfl, gamma_dt, dt_max : float
-        Step control as :class:`~fipy_granular.silo.Silo`.
+        Step control of ``stepping="reference"`` as :class:`~fipy_granular.silo.Silo`
+        (``cfl <= 0.5``).
+    stepping : {"fast", "reference"}
+        ``"fast"`` (default, as the 2-D silo): the exchange integrated exactly
+        over a step, the step limited by each ring's outflow (``fast_cfl``) and
+        the uphill motion of the surface (``fast_uphill``), both in (0, 1]
+        (:func:`fipy_granular.surface.cylindrical.fast_dt`).  ``"reference"``: the
+        explicit scheme.  Both have the same steady states.
     """
 
     def __init__(self, mixture, radius, nr, height, nz, feed=None, spout_radius=None,
                  initial="empty", heap_angle=None, surface_layer=None, small_angle=False,
-                 floor=None, backend="numba", cfl=0.2, gamma_dt=0.1, dt_max=None):
+                 floor=None, backend="numba", cfl=0.2, gamma_dt=0.1, dt_max=None,
+                 stepping="fast", fast_cfl=1.0, fast_uphill=0.8):
         if not isinstance(mixture, Mixture):
             raise ParameterError(f"mixture = {quote(mixture)}: must be a fipy_granular.Mixture")
         self.mixture = mixture
@@ -318,6 +340,19 @@ class CylindricalSilo:
         if self.gamma_dt > 0.5:
             raise ParameterError(f"gamma_dt = {gamma_dt!r}: must be <= 0.5")
         self.dt_max = math.inf if dt_max is None else _check_positive("dt_max", dt_max)
+        if stepping not in ("fast", "reference"):
+            raise ParameterError(f"stepping = {quote(stepping)}: must be 'fast' or 'reference'")
+        self.stepping = stepping
+        self._fast = stepping == "fast"
+        self.fast_cfl = _check_positive("fast_cfl", fast_cfl)
+        if self.fast_cfl > 1.0:
+            raise ParameterError(f"fast_cfl = {quote(fast_cfl)}: must be <= 1 (a ring cannot "
+                                 "send out more than it holds)")
+        self.fast_uphill = _check_positive("fast_uphill", fast_uphill)
+        if self.fast_uphill > 1.0:
+            raise ParameterError(f"fast_uphill = {quote(fast_uphill)}: must be <= 1 (upwind "
+                                 "advection of the surface)")
+        self._cfl = self.fast_cfl if self._fast else self.cfl
         if backend not in ("numba", "fipy"):
             raise ParameterError(f"backend = {quote(backend)}: must be 'numba' or 'fipy'")
         self.backend = backend
@@ -456,9 +491,9 @@ class CylindricalSilo:
         d, mix = self.deposit, self.mixture
         t, steps, status, where = _advance(
             self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam, self.dr, mix.v,
-            mix.gamma, self.feed[0], self.feed[1], self.face_area, self.area, self.cfl,
+            mix.gamma, self.feed[0], self.feed[1], self.face_area, self.area, self._cfl,
             self.gamma_dt, self.dt_max, self.small_angle, d.layer_volume, self.t, t_end,
-            max_steps)
+            max_steps, self._fast, self.fast_uphill)
         self.t = t
         self.steps += steps
         self._raise_on(status, where)
@@ -470,9 +505,11 @@ class CylindricalSilo:
                                   f"{self.height:g}) in ring {where} at t = {self.t:.6g}: "
                                   "give a larger height")
         if status == BROKEN:
+            knobs = (f"fast_cfl (now {self.fast_cfl:g}) or fast_uphill (now "
+                     f"{self.fast_uphill:g})" if self._fast else
+                     f"cfl (now {self.cfl:g}) or gamma_dt (now {self.gamma_dt:g})")
             raise SimulationError(f"the state turned non-finite or negative in ring {where} at "
-                                  f"t = {self.t:.6g} (step {self.steps}): lower cfl (now "
-                                  f"{self.cfl:g}) or gamma_dt (now {self.gamma_dt:g})")
+                                  f"t = {self.t:.6g} (step {self.steps}): lower {knobs}")
 
     def _advance_fipy(self, t_end, max_steps):
         from .surface.fipy_cylindrical import FipyCylindricalSurface
@@ -483,12 +520,15 @@ class CylindricalSilo:
         fs, d, mix, n = self._fipy, self.deposit, self.mixture, self.nr
         theta, phi1, G1, G2, q1, q2 = (np.empty(n) for _ in range(6))
         dirs = np.empty(n + 1)
+        work = np.empty(2 * (n + 1))
         steps = 0
         while self.t < t_end and steps < max_steps:
             dt, bad = _begin_step(self.h, self.R1, self.R2, *d.arrays(), self._table, mix.lam,
-                                    self.dr, mix.v, mix.gamma, self.cfl, self.gamma_dt,
-                                    self.dt_max, self.small_angle, d.layer_volume, self.t,
-                                    t_end, theta, phi1, G1, G2, q1, q2)
+                                  self.dr, mix.v, mix.gamma, self._cfl, self.gamma_dt,
+                                  self.dt_max, self.small_angle, d.layer_volume, self.t,
+                                  t_end, theta, phi1, G1, G2, q1, q2, self._fast,
+                                  self.fast_uphill, self.feed[0], self.feed[1],
+                                  self.face_area, self.area, work)
             if bad >= 0:
                 self._raise_on(FULL, bad)
             face_directions(self.h, dirs)
@@ -755,7 +795,8 @@ def build(cfg, base_dir=None):
         feed=tuple(q * mix.v * d * d for q in p["feed"]), spout_radius=c["spout_radius"] * d,
         initial="heap" if c["initial"] == "heap" else "empty", heap_angle=c["heap_angle"],
         surface_layer=c["surface_layer"] * d, small_angle=c["small_angle"],
-        floor=p["floor"] * d, backend=r["backend"], cfl=r["cfl"], gamma_dt=r["gamma_dt"])
+        floor=p["floor"] * d, backend=r["backend"], cfl=r["cfl"], gamma_dt=r["gamma_dt"],
+        stepping=r["stepping"], fast_cfl=r["fast_cfl"], fast_uphill=r["fast_uphill"])
     until = p["duration"] / mix.gamma
     return model, dict(until=until, every=until / r["frames"], grain_size=d, gamma=mix.gamma)
 

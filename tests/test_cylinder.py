@@ -70,15 +70,23 @@ def test_each_species_is_conserved_at_every_frame(name, initial):
 
 
 # ------------------------------------------------------------------ 2. FiPy reference
-def test_fipy_cylindrical_formulation_equals_compiled_kernel():
+@pytest.mark.parametrize("stepping, until, steps", [("reference", 10.0, 100),
+                                                    ("fast", 20.0, 40)])
+def test_fipy_cylindrical_formulation_equals_compiled_kernel(stepping, until, steps):
     """Same steps, same discretisation: CylindricalGrid1D FiPy terms and the numba loop agree
-    to round-off (observed 7e-14 on h ~ 20, 5e-13 on cell volumes ~ 10; 1e-10 as asked)."""
-    kw = dict(feed=(3.0, 3.0), initial="heap", heap_angle=38.0, spout_radius=2.5)
+    to round-off (observed 7e-14 on h ~ 20, 5e-13 on cell volumes ~ 10; 1e-10 as asked),
+    with either stepping (they share the step sequence; only the update differs).  The fast
+    run stops at 49 steps (2e-14): the fast stepping amplifies round-off near the wall, where
+    the surface is almost flat, and the two round-offs part to 3e-9 by t = 30, as in the 2-D
+    cell (8e-14 at 169 steps, 6e-9 at 343; tests/test_stepping.py stops at 25); the
+    reference stepping stays at 1.6e-13 over 445 steps."""
+    kw = dict(feed=(3.0, 3.0), initial="heap", heap_angle=38.0, spout_radius=2.5,
+              stepping=stepping)
     a = CylindricalSilo(presets.stratification(), 16.0, 30, 30.0, 30, **kw)
     b = CylindricalSilo(presets.stratification(), 16.0, 30, 30.0, 30, backend="fipy", **kw)
-    a.advance(10.0)
-    b.advance(10.0)
-    assert a.steps == b.steps > 100
+    a.advance(until)
+    b.advance(until)
+    assert a.steps == b.steps > steps
     for name in ("h", "R1", "R2", "phi1"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-10)
     np.testing.assert_allclose(a.deposit.volume1, b.deposit.volume1, rtol=0, atol=1e-10)
@@ -86,11 +94,11 @@ def test_fipy_cylindrical_formulation_equals_compiled_kernel():
 
 
 # ------------------------------------------------------------------ 3. steady state
-def steady_errors(mix, nr, rw=30.0, rs=3.0):
+def steady_errors(mix, nr, rw=30.0, rs=3.0, stepping="fast"):
     """From a heap at the mean repose angle, until the surface has risen 30 grains."""
     d = mix.grain_size
     m = CylindricalSilo(mix, rw, nr, 90.0, 30, feed=spout_feed(mix, rs), spout_radius=rs,
-                        initial="heap")
+                        initial="heap", stepping=stepping)
     w = m.rise_rate
     m.advance(30.0 * d / w)
     F1, F2 = m.radial_flux()
@@ -106,16 +114,19 @@ def steady_errors(mix, nr, rw=30.0, rs=3.0):
     return flux_err, phi_err
 
 
+@pytest.mark.parametrize("stepping", ["fast", "reference"])
 @pytest.mark.parametrize("name", ["case_b", "case_c"])
-def test_steady_state_and_its_convergence_rate(name):
+def test_steady_state_and_its_convergence_rate(name, stepping):
     """Flux within 1% of pi w (r_w^2 - r^2), phi_1 within 0.01 of the exact steady profile,
-    and the phi_1 error falls at first order (upwind rings) over nr = 30, 60, 120.
+    and the phi_1 error falls at first order (upwind rings) over nr = 30, 60, 120, with
+    either stepping (they have the same steady states).
 
-    Observed: flux errors <= 8e-5, phi errors 1.2e-3, 6.0e-4, 3.0e-4 (case B) and 2.5e-3,
-    1.3e-3, 6.6e-4 (case C), order 0.96-0.98; the order band 0.85-1.15 excludes both a
-    stalled error (0) and second order (2)."""
+    Observed (reference): flux errors <= 8e-5, phi errors 1.2e-3, 6.0e-4, 3.0e-4 (case B)
+    and 2.5e-3, 1.3e-3, 6.6e-4 (case C), order 0.96-0.98; the order band 0.85-1.15 excludes
+    both a stalled error (0) and second order (2)."""
     sizes = np.array([30, 60, 120])
-    errs = np.array([steady_errors(getattr(presets, name)(), n) for n in sizes])
+    errs = np.array([steady_errors(getattr(presets, name)(), n, stepping=stepping)
+                     for n in sizes])
     assert np.all(errs[:, 0] < 0.01)
     assert np.all(errs[1:, 1] < 0.01)
     order = -np.polyfit(np.log(sizes), np.log(errs[:, 1]), 1)[0]
@@ -297,24 +308,23 @@ def test_build_from_a_config():
     assert fl[-1] == pytest.approx(0.25 * span * (1 - 1 / 60), rel=1e-12)
 
 
-def test_thin_annulus_far_from_the_axis_is_the_2d_cell():
+@pytest.mark.parametrize("stepping", ["reference", "fast"])
+def test_thin_annulus_far_from_the_axis_is_the_2d_cell(stepping):
     """r_s >> L = r_w - r_s: the annulus is the 2-D cell with x = r_w - r and J = Q/(2 pi r_s)
-    (an independent code path).  The geometric weights differ from 1 by O(L/r_s) = 2e-4;
-    the tolerances give a factor 10 for 2000 steps (observed 5e-5 of h, 2e-5 of R max).
-    Nearer the axis (r_s = 5 L) the two differ by far more: the check has teeth."""
-    import inspect
-
+    (an independent code path), with either stepping.  The geometric weights differ from 1
+    by O(L/r_s) = 2e-4; the tolerances give a factor 10 for 2000 steps (observed 5e-5 of h,
+    2e-5 of R max).  Nearer the axis (r_s = 5 L) the two differ by far more: the check has
+    teeth."""
     from fipy_granular import Silo
     mix = presets.case_c()
     L, n = 20.0, 40
-    extra = {"stepping": "reference"} if "stepping" in inspect.signature(Silo).parameters else {}
-    s = Silo(mix, L, n, 40.0, 40, feed=(0.5, 0.5), initial="heap", **extra)
+    s = Silo(mix, L, n, 40.0, 40, feed=(0.5, 0.5), initial="heap", stepping=stepping)
     s.advance(200.0)
 
     def annulus(rs):
         q = 0.5 * 2 * math.pi * rs
         c = CylindricalSilo(mix, rs + L, n, 40.0, 40, feed=(q, q), spout_radius=rs,
-                            initial="heap")
+                            initial="heap", stepping=stepping)
         c.advance(200.0)
         return c
     c = annulus(1e5)

@@ -29,16 +29,27 @@ the scheme of section 6):
 Step limits: the most a ring can lose in a step through its faces is
 ``(a_{i-1/2} + a_{i+1/2}) v R_i dt / A_i = 2 v R_i dt / dr``, exactly the
 2-D cell's ``2 v R dt / dx`` (a peak feeding both faces), so the 2-D
-``v dt / dr <= cfl <= 0.5`` keeps R positive.
+``v dt / dr <= cfl <= 0.5`` keeps R positive (``stepping="reference"``).
+The fast stepping (``stepping="fast"``, :func:`exact_exchange` and
+:func:`fast_dt`) integrates the exchange exactly over a step, as the 2-D
+cell's (:func:`.kernel.exact_exchange`), with the radial convection as its
+source; its step is limited by each ring's own outflow, ``v dt sum(a_out) /
+A_i <= cfl <= 1`` (a ring sending grains outwards loses up to
+``2 r_{i+1/2} / (r_{i-1/2} + r_{i+1/2})`` times the 2-D cell's share), and by
+the uphill motion of the surface, as in 2-D.
 """
 
 import math
 
 import numpy as np
+
 from .._jit import njit
+from .kernel import exact_change
 
+__all__ = ["ring_geometry", "end_step", "update_surface", "radial_fluxes", "fast_dt",
+           "exact_exchange"]
 
-__all__ = ["ring_geometry", "end_step", "update_surface", "radial_fluxes"]
+_MARGIN = 1e-6  # as kernel.fast_dt: a draining ring keeps 1e-6 of its content
 
 
 def ring_geometry(spout_radius, dr, nr):
@@ -97,3 +108,80 @@ def update_surface(h, R1, R2, G1, G2, dt, v, Q1, Q2, face_area, area, work):
         h[i] -= dt * (G1[i] + G2[i])
     R1[0] += dt * Q1 / area[0]
     R2[0] += dt * Q2 / area[0]
+
+
+@njit(cache=True)
+def fast_dt(h, R1, R2, dr, v, gamma, cfl, cfl_uphill, face_area, area, small_angle=False):
+    """Largest step of the exact-exchange scheme on rings: outflow CFL and uphill motion of h.
+
+    A ring holding rolling grains must not send out more than it holds: ``v
+    dt (sum of its outflow face areas) / A_i <= cfl`` (the faces of
+    :func:`radial_fluxes`: face i takes ring i's grains towards the axis
+    when ``h_i >= h_{i-1}``, face i+1 towards the wall when ``h_{i+1} <
+    h_i``; the spout and wall faces are closed).  The uphill limit is the 2-D
+    one, ``gamma R cos^2(theta) dt / dr <= cfl_uphill`` (:func:`.kernel.fast_dt`).
+    Empty: ``cfl dr / v``.  The step is ``1 - 1e-6`` of the limit.
+    """
+    n = h.shape[0]
+    speed = 0.0
+    out_max = 0.0
+    for i in range(n):
+        r = R1[i] + R2[i]
+        if r <= 0.0:
+            continue
+        out = 0.0
+        if i > 0 and h[i] >= h[i - 1]:
+            out += face_area[i]
+        if i < n - 1 and h[i + 1] < h[i]:
+            out += face_area[i + 1]
+        out /= area[i]
+        if out > out_max:
+            out_max = out
+        sl = (h[i] - h[i - 1]) / dr if i > 0 else 0.0
+        sr = (h[i + 1] - h[i]) / dr if i < n - 1 else 0.0
+        if small_angle:
+            c = r
+        else:
+            t = max(sl, -sr, 0.0)
+            c = r / (1.0 + t * t)
+        if c > speed:
+            speed = c
+    dt = cfl / (v * out_max) if out_max > 0.0 else cfl * dr / v
+    if speed > 0.0:
+        dt = min(dt, cfl_uphill * dr / (gamma * speed))
+    return dt * (1.0 - _MARGIN)
+
+
+@njit(cache=True)
+def exact_exchange(h, theta, phi1, R1, R2, table, theta_max, lam, dt, v, Q1, Q2, face_area,
+                   area, work, q1, q2):
+    """Thicknesses ``q_a`` exchanged over a step by each ring, exact for the frozen flow.
+
+    The 2-D cell's exact exchange (:func:`.kernel.exact_exchange`,
+    :func:`.kernel.exact_change`) with the source of the rings: ``S_a =
+    (F_a(i+1) - F_a(i)) / A_i`` from the fluxes of :func:`radial_fluxes` (old
+    h and R), plus ``Q_a / A_0`` in ring 0.  ``q_a = R_a(dt) - R_a(0) - dt
+    S_a`` is per unit area, as the deposit's books (:func:`update_surface`
+    adds ``dt S + q``).  ``work`` is scratch of size ``2 (nr + 1)``.
+    """
+    n = h.shape[0]
+    F1 = work[: n + 1]
+    F2 = work[n + 1: 2 * (n + 1)]
+    radial_fluxes(h, R1, R2, face_area, v, F1, F2)
+    step = theta_max / (table.shape[1] - 1)
+    for i in range(n):
+        s1 = (F1[i + 1] - F1[i]) / area[i]
+        s2 = (F2[i + 1] - F2[i]) / area[i]
+        if i == 0:
+            s1 += Q1 / area[0]
+            s2 += Q2 / area[0]
+        r1 = R1[i]
+        r2 = R2[i]
+        if r1 == 0.0 and r2 == 0.0 and s1 == 0.0 and s2 == 0.0:
+            q1[i] = 0.0
+            q2[i] = 0.0
+            continue
+        dr1, dr2 = exact_change(table, theta_max, step, theta[i], phi1[i], r1, r2, s1, s2, lam,
+                                dt)
+        q1[i] = dr1 - dt * s1
+        q2[i] = dr2 - dt * s2

@@ -322,29 +322,46 @@ def exact_exchange(h, theta, phi1, R1, R2, table, theta_max, lam, dt, dx, v, J1,
             q1[i] = 0.0  # nothing rolls here or arrives: nothing to exchange
             q2[i] = 0.0
             continue
-        pos = min(max(theta[i], 0.0), theta_max) / step
-        k = min(int(pos), m - 2)
-        w = pos - k
-        d1 = table[0, k] * (1.0 - w) + table[0, k + 1] * w
-        x1 = table[1, k] * (1.0 - w) + table[1, k + 1] * w
-        z1 = table[2, k] * (1.0 - w) + table[2, k + 1] * w
-        d2 = table[3, k] * (1.0 - w) + table[3, k + 1] * w
-        x2 = table[4, k] * (1.0 - w) + table[4, k + 1] * w
-        z2 = table[5, k] * (1.0 - w) + table[5, k + 1] * w
-        p1 = phi1[i]
-        p2 = 1.0 - p1
-        r = r1 + r2
-        e = math.exp(-lam * r1 / r) if (lam > 0.0 and r > 0.0) else 1.0
-        a11 = d1 * p1 - z1 * p2
-        a12 = x2 * p1 * e
-        a21 = x1 * p2
-        a22 = (d2 * p2 - z2 * p1) * e
-        dr1, dr2 = exponential_step(a11, a12, a21, a22, a11 * r1 + a12 * r2 + s1,
-                                    a21 * r1 + a22 * r2 + s2, dt)
-        # capture at most (1 - 1e-3) of what convection leaves (r + dt s >= 1e-6 r by
-        # fast_dt): the remainder, >= 1e-9 of the terms of the update, outweighs its
-        # round-off, so R stays >= 0 exactly (checkpoints require it)
-        dr1 = max(dr1, -r1 + _KEEP * (r1 + dt * s1))
-        dr2 = max(dr2, -r2 + _KEEP * (r2 + dt * s2))
+        dr1, dr2 = exact_change(table, theta_max, step, theta[i], phi1[i], r1, r2, s1, s2, lam,
+                                dt)
         q1[i] = (dr1 - dt * s1) * dx
         q2[i] = (dr2 - dt * s2) * dx
+
+
+@njit(cache=True)
+def exact_change(table, theta_max, step, theta, p1, r1, r2, s1, s2, lam, dt):
+    """The change of ``(R_1, R_2)`` of one cell over a step, exchange integrated exactly.
+
+    ``dR/dt = A R + S`` with ``A`` the matrix of eq. canonical (its second
+    column times the screening ``e = exp(-lambda R_1/R)``) at the frozen
+    ``theta`` and ``phi_1 = p1``, and ``S = (s1, s2)`` the convection source;
+    :func:`exponential_step`.  ``table`` holds the six collision functions on
+    steps ``step`` of theta (linear interpolation).  The capture is cut at
+    ``1 - 1e-3`` of what convection leaves (see :func:`exact_exchange`).
+    Shared by the 2-D cell and the cylinder's rings.
+    """
+    m = table.shape[1]
+    pos = min(max(theta, 0.0), theta_max) / step
+    k = min(int(pos), m - 2)
+    w = pos - k
+    d1 = table[0, k] * (1.0 - w) + table[0, k + 1] * w
+    x1 = table[1, k] * (1.0 - w) + table[1, k + 1] * w
+    z1 = table[2, k] * (1.0 - w) + table[2, k + 1] * w
+    d2 = table[3, k] * (1.0 - w) + table[3, k + 1] * w
+    x2 = table[4, k] * (1.0 - w) + table[4, k + 1] * w
+    z2 = table[5, k] * (1.0 - w) + table[5, k + 1] * w
+    p2 = 1.0 - p1
+    r = r1 + r2
+    e = math.exp(-lam * r1 / r) if (lam > 0.0 and r > 0.0) else 1.0
+    a11 = d1 * p1 - z1 * p2
+    a12 = x2 * p1 * e
+    a21 = x1 * p2
+    a22 = (d2 * p2 - z2 * p1) * e
+    dr1, dr2 = exponential_step(a11, a12, a21, a22, a11 * r1 + a12 * r2 + s1,
+                                a21 * r1 + a22 * r2 + s2, dt)
+    # capture at most (1 - 1e-3) of what convection leaves (r + dt s >= 1e-6 r by
+    # fast_dt): the remainder, >= 1e-9 of the terms of the update, outweighs its
+    # round-off, so R stays >= 0 exactly (checkpoints require it)
+    dr1 = max(dr1, -r1 + _KEEP * (r1 + dt * s1))
+    dr2 = max(dr2, -r2 + _KEEP * (r2 + dt * s2))
+    return dr1, dr2
