@@ -11,12 +11,15 @@ Every kernel of the package is compiled with :func:`njit` from here, which
 puts the cache of ``cache=True`` functions in a directory named by a hash of
 all the package's sources and numba's version (:func:`cache_dir`): any change
 to any module starts a new, empty cache.  ``NUMBA_CACHE_DIR``, if set, is
-respected as the parent directory.  numba's global setting is restored after
+respected as the parent directory; where nothing can be written, the kernels
+are compiled in each process rather than cached in numba's own, stale-prone
+places.  numba's global setting is restored after
 each decoration, so the user's own numba functions are not affected.
 """
 
 import hashlib
 import os
+import tempfile
 from pathlib import Path
 
 import numba
@@ -39,30 +42,65 @@ def source_hash(package=_PACKAGE):
 _HASH = source_hash()
 
 
-def cache_dir():
-    """Where the package's compiled kernels are cached (created by numba on first use)."""
+def _usable(path):
+    """Whether ``path`` is (or can be made) a directory this process writes and owns alone.
+
+    A directory in a shared place (the temporary directory) must belong to
+    this user and be writable by no one else: numba's cache files are
+    pickles, and loading someone else's would run their code.
+    """
+    try:
+        os.makedirs(path, mode=0o700, exist_ok=True)
+        st = os.stat(path)
+        if st.st_uid != os.getuid() or st.st_mode & 0o022:
+            return False
+        tempfile.TemporaryFile(dir=path).close()
+        return True
+    except OSError:
+        return False
+
+
+def _candidates():
     base = os.environ.get("NUMBA_CACHE_DIR")
     if base:
-        return os.path.join(base, f"fipy_granular-{_HASH}")
-    if os.access(_PACKAGE, os.W_OK):
-        return str(_PACKAGE / "__pycache__" / f"numba-{_HASH}")
+        yield os.path.join(base, f"fipy_granular-{_HASH}")
+    yield str(_PACKAGE / "__pycache__" / f"numba-{_HASH}")
     user = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(user, "fipy_granular", f"numba-{_HASH}")
+    yield os.path.join(user, "fipy_granular", f"numba-{_HASH}")
+    yield os.path.join(tempfile.gettempdir(), f"fipy_granular-{os.getuid()}", f"numba-{_HASH}")
+
+
+_CHOSEN = []
+
+
+def cache_dir():
+    """Where the package's compiled kernels are cached, or ``None`` (compiled in each process).
+
+    The first usable of: ``NUMBA_CACHE_DIR/fipy_granular-<hash>`` (if that
+    variable is set), the package's ``__pycache__/numba-<hash>``,
+    ``~/.cache/fipy_granular/numba-<hash>`` (a read-only install), and
+    ``<tmp>/fipy_granular-<uid>/numba-<hash>`` (owned by this user, mode
+    700).  Never one of numba's own places, which are keyed by file and go
+    stale.  Chosen once per process.
+    """
+    if not _CHOSEN:
+        _CHOSEN.append(next((c for c in _candidates() if _usable(c)), None))
+    return _CHOSEN[0]
 
 
 def njit(*args, **kwargs):
     """``numba.njit``; with ``cache=True`` the cache lives in :func:`cache_dir`.
 
-    The directory is ``NUMBA_CACHE_DIR/fipy_granular-<hash>`` if that
-    variable is set, else the package's ``__pycache__/numba-<hash>``, else
-    (a read-only install) ``~/.cache/fipy_granular/numba-<hash>``; if none
-    can be written, numba falls back to its own places, keyed by file.
+    If no directory there can be used, the function is compiled in each
+    process instead (a few seconds once per process), never cached where it
+    could go stale.
     """
     def decorate(func):
-        if not kwargs.get("cache"):
-            return numba.njit(**kwargs)(func)
+        where = cache_dir() if kwargs.get("cache") else None
+        if where is None:  # not asked for, or nowhere to keep it: compiled in each process
+            return numba.njit(**{k: v for k, v in kwargs.items() if k != "cache"})(func)
         saved = config.CACHE_DIR
-        config.CACHE_DIR = cache_dir()
+        config.CACHE_DIR = where
         try:
             return numba.njit(**kwargs)(func)
         finally:

@@ -541,18 +541,20 @@ class CylindricalSilo:
                 self._raise_on(BROKEN, bad)
         return steps
 
-    def run(self, until, output=None, every=None, progress=None, on_frame=None):
+    def run(self, until, output=None, every=None, progress=None, on_frame=None,
+            overwrite=False):
         """Fill until time ``until``, writing a ParaView series every ``every`` of time.
 
         As :meth:`fipy_granular.silo.Silo.run`: frames at whole multiples of
         ``every`` (and at ``until``) driven by a
         :class:`~fipy_granular.controller.Controller`; ``output`` gets
         ``deposit.pvd`` (the (r, z) section) and ``surface.pvd``
-        (:func:`fipy_granular.io.vtk_cylinder.datasets`).  Returns ``self``.
+        (:func:`fipy_granular.io.vtk_cylinder.datasets`); ``overwrite`` as
+        there.  Returns ``self``.
         """
         from .controller import run_to
         from .io.vtk import series_for
-        writer = None if output is None else series_for(self._writers, output)
+        writer = None if output is None else series_for(self._writers, output, overwrite)
         write = None if writer is None else (lambda m: writer.write_datasets(m.t, _datasets(m)))
         return run_to(self, until, every, write, progress, on_frame)
 

@@ -498,7 +498,7 @@ class Drum:
         return steps
 
     def run(self, rotations=None, until=None, output=None, every=None, progress=None,
-            on_frame=None):
+            on_frame=None, overwrite=False):
         """Turn the drum ``rotations`` times (or until time ``until``), landing exactly there.
 
         Time is owned by a :class:`~fipy_granular.controller.Controller`, as
@@ -517,6 +517,9 @@ class Drum:
         progress, on_frame : callable, optional
             ``progress(drum)`` between chunks, ``on_frame(drum)`` at each frame
             after the start.
+        overwrite : bool
+            Replace an earlier run of the package in ``output``, as
+            :meth:`fipy_granular.silo.Silo.run`.
 
         Returns
         -------
@@ -530,7 +533,7 @@ class Drum:
                                  "exactly one")
         if rotations is not None:
             until = _check_positive("rotations", rotations) * self.period
-        writer = None if output is None else series_for(self._writers, output)
+        writer = None if output is None else series_for(self._writers, output, overwrite)
         write = None if writer is None else (lambda m: writer.write_datasets(m.t, _datasets(m)))
         return run_to(self, until, every, write, progress, on_frame)
 

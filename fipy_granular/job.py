@@ -35,8 +35,8 @@ from .config import config_hash, estimate, load, resolve, to_toml
 from .controller import Controller, frame_times
 from .errors import CheckpointError, ConfigError, SimulationError, WriteError
 from .io.checkpoint import load_checkpoint, save_checkpoint
+from .io.atomic import atomic_write_text, describe_oserror
 from .io.outdir import OutputDirectory
-from .io.vtk import atomic_write_text
 from .kinds import kind_of
 
 __all__ = ["run_job", "dry_run", "Interrupted", "metrics", "summarise", "CHECKPOINT_FORMAT"]
@@ -337,24 +337,47 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
 
 
 def _draw(silo, out, outputs):
-    """Each picture drawn into a temporary file (its suffix kept) and renamed when whole."""
+    """Each picture drawn into a new temporary file (its suffix kept) and renamed when whole.
+
+    The temporary file is created with ``mkstemp`` (a new name that did not
+    exist: nothing planted under a predictable name can be written through),
+    and it must still be a regular file when it is renamed.
+    """
     import os
+    import stat
+    import tempfile
     from .io.ledger import claim
     for name, draw in outputs:
         claim(out / name)  # only a picture of the package's is replaced
-        tmp = out / f".{name}.{os.getpid()}.tmp{Path(name).suffix}"
+        tmp = None
         try:
+            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.",
+                                       suffix=f".tmp{Path(name).suffix}")
+            os.close(fd)
+            tmp = Path(tmp)
             draw(silo, tmp)
+            if not stat.S_ISREG(os.lstat(tmp).st_mode):
+                raise WriteError(f"{name}: its temporary file {tmp.name} was replaced by "
+                                 "something else while it was drawn; nothing was written")
             os.replace(tmp, out / name)
+            tmp = None
         except WriteError:
-            tmp.unlink(missing_ok=True)
             raise
+        except OSError as exc:
+            raise WriteError(f"write {out / name}: {describe_oserror(exc)}; the run is in "
+                             f"{out / 'checkpoint.npz'}: `--resume` retries") from None
         except Exception as exc:  # noqa: BLE001 - a picture must not lose the run
-            tmp.unlink(missing_ok=True)
             raise WriteError(f"{name}: drawing failed ({type(exc).__name__}: "
                              f"{str(exc).splitlines()[0][:80] if str(exc) else ''}); the run is "
                              f"in {out / 'checkpoint.npz'}: `--resume` retries, or set "
                              "run.pictures = false") from None
+        finally:
+            if tmp is not None:
+                try:
+                    if not stat.S_ISDIR(os.lstat(tmp).st_mode):
+                        os.unlink(tmp)
+                except OSError:
+                    pass
 
 
 def metrics(model, cfg, frame_values=()):

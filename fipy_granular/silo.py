@@ -539,7 +539,8 @@ class Silo:
                 self._raise_on(BROKEN, bad)
         return steps
 
-    def run(self, until, output=None, every=None, progress=None, on_frame=None):
+    def run(self, until, output=None, every=None, progress=None, on_frame=None,
+            overwrite=False):
         """Fill until time ``until``, writing a ParaView series every ``every`` of time.
 
         Frames fall at whole multiples of ``every`` (and at ``until``), so a
@@ -562,6 +563,10 @@ class Silo:
         on_frame : callable, optional
             Called as ``on_frame(silo)`` at each frame after the start (after
             the writers).
+        overwrite : bool
+            Replace an earlier run of the package in ``output`` (only the
+            package's files are removed); without it such a directory is
+            refused.  Later runs of this same silo continue its series.
 
         Returns
         -------
@@ -570,7 +575,7 @@ class Silo:
         """
         from .controller import run_to
         from .io.vtk import series_for
-        writer = None if output is None else series_for(self._writers, output)
+        writer = None if output is None else series_for(self._writers, output, overwrite)
         return run_to(self, until, every, None if writer is None else writer.write, progress,
                       on_frame)
 

@@ -585,7 +585,7 @@ def test_new_directory_gets_the_marker_first_and_is_locked(tmp_path, monkeypatch
 def test_new_on_an_own_directory_with_files_needs_overwrite(tmp_path):
     out = tmp_path / "run"
     with OutputDirectory(out, "new"):
-        (out / "config.toml").write_text("x = 1\n")
+        atomic_write_text(out / "config.toml", "x = 1\n")
     with pytest.raises(OutputError) as exc:
         with OutputDirectory(out, "new"):
             pass
@@ -609,20 +609,65 @@ def test_overwrite_removes_only_the_package_files(tmp_path):
     ours = ["config.toml", "checkpoint.npz", "metrics.json", "deposit.png", "anim.gif",
             "deposit_00000.vti", "deposit.pvd", "surface_00003.vtp", "surface.pvd",
             "deposit_00001.vtu"]
-    temporary = [".checkpoint.npz.abc123.tmp", ".deposit.png.4242.tmp.png"]  # killed writes
-    theirs = ["notes.txt", "analysis.py", "deposit_notes.md", "surface.csv"]
+    # killed writes: mkstemp's names (8 characters) of an atomic write and of a picture
+    temporary = [".checkpoint.npz.ab12_z9q.tmp", ".deposit.png.k3j2x8aa.tmp.png"]
+    theirs = ["notes.txt", "analysis.py", "deposit_notes.md", "surface.csv",
+              ".deposit.png.backup.tmp", ".config.toml.v1.tmp"]  # not the package's temporaries
     with OutputDirectory(out, "new"):
         for name in ours:
             atomic_write_text(out / name, "<VTKFile></VTKFile>")  # passes the VTK tail check
         for name in theirs + temporary:
             (out / name).write_text("x")
         (out / "keep.png.d").mkdir()
-        (out / "data.png").mkdir()  # a directory named like our files is not ours
     with OutputDirectory(out, "overwrite") as od:
         left = set(os.listdir(out))
-        assert left == set(theirs) | {MARKER, LOCK_NAME, LEDGER, "keep.png.d", "data.png"}
+        assert left == set(theirs) | {MARKER, LOCK_NAME, LEDGER, "keep.png.d"}
         assert {p.name for p in od.removed} == set(ours + temporary)
     assert (out / LEDGER).read_text() == ""  # what it listed is gone
+
+
+def test_a_directory_named_like_an_output_stops_overwrite_before_anything_goes(tmp_path):
+    """A run would fail on it at the end (EISDIR): refused first, and never removed."""
+    out = tmp_path / "run"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "checkpoint.npz", "x")
+    (out / "metrics.json").mkdir()
+    for mode in ("overwrite", "resume"):
+        with pytest.raises(OutputError) as exc:
+            with OutputDirectory(out, mode):
+                pass
+        assert "'metrics.json' named like its output, not written by" in one_line(exc)
+    assert (out / "metrics.json").is_dir() and (out / "checkpoint.npz").exists()
+
+
+def test_a_removed_ledger_does_not_make_the_users_files_the_packages(tmp_path):
+    """Only a marker of a version before the ledger adopts; today's says it keeps one."""
+    out = tmp_path / "run"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "checkpoint.npz", "x")
+    assert read_marker(out)["ledger"] is True
+    (out / LEDGER).unlink()
+    (out / "notes.png").write_text("mine")
+    with pytest.raises(OutputError) as exc:
+        with OutputDirectory(out, "overwrite"):
+            pass
+    assert "'checkpoint.npz' and 1 more named like its output" in one_line(exc)
+    assert (out / "notes.png").read_text() == "mine"
+
+
+def test_a_lock_that_is_not_a_file_is_refused_in_one_line(tmp_path):
+    out = tmp_path / "run"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "checkpoint.npz", "x")
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep")
+    (out / LOCK_NAME).unlink()
+    (out / LOCK_NAME).symlink_to(victim)
+    with pytest.raises(OutputError) as exc:
+        with OutputDirectory(out, "overwrite"):
+            pass
+    assert "is not a regular file (tampered with)" in one_line(exc)
+    assert victim.read_text() == "keep" and (out / "checkpoint.npz").exists()
 
 
 def test_a_users_file_named_like_an_output_stops_overwrite_and_resume(tmp_path):
@@ -805,7 +850,7 @@ def test_read_only_filesystem_gives_write_error_not_a_traceback(tmp_path, monkey
 
 def _hold_lock(path, ready, release):
     with OutputDirectory(path, "new"):
-        Path(path, "checkpoint.npz").write_text("live")
+        atomic_write_text(Path(path, "checkpoint.npz"), "live")
         ready.set()
         release.wait(60)
 

@@ -90,3 +90,36 @@ def test_an_edit_to_the_deposit_reaches_the_cached_silo_loop(tmp_path):
     laid, rolling = fill()
     assert laid == 0.0
     assert abs(rolling - 40.0) < 1e-9
+
+
+def test_an_unusable_numba_cache_dir_falls_back_to_a_hashed_place(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR="/proc/no-such-place")
+    out = subprocess.run([sys.executable, "-c",
+                          "from fipy_granular import _jit; print(_jit.cache_dir())"],
+                         env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    chosen = out.stdout.strip()
+    assert chosen.endswith(f"numba-{_jit.source_hash()}") and "/proc/" not in chosen
+
+
+def test_nowhere_to_cache_compiles_in_the_process(monkeypatch):
+    """No usable directory: the kernel is compiled, not cached in numba's stale-prone places."""
+    monkeypatch.setattr(_jit, "_CHOSEN", [])
+    monkeypatch.setattr(_jit, "_usable", lambda path: False)
+    assert _jit.cache_dir() is None
+
+    @_jit.njit(cache=True)
+    def twice(x):
+        return 2 * x
+    assert twice(21) == 42
+    assert getattr(twice._cache, "cache_path", None) is None  # a NullCache: nothing written
+
+
+def test_a_shared_temporary_directory_of_someone_else_is_not_used(tmp_path):
+    """numba's cache files are pickles: a directory others can write is never loaded from."""
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o777)
+    assert not _jit._usable(str(shared))
+    own = tmp_path / "own"
+    assert _jit._usable(str(own)) and (own.stat().st_mode & 0o777) == 0o700

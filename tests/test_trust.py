@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -435,7 +436,61 @@ def test_the_python_api_never_writes_into_a_foreign_folder(tmp_path):
     assert main(["info", str(new)]) == 2  # a series, not a CLI run (no config.toml): one line
 
 
+def test_the_python_api_replaces_an_earlier_run_only_when_asked_and_holds_the_lock(
+        tmp_path, small):
+    """An earlier run's folder: refused without ``overwrite=True``; while a model writes a
+    folder, the command line is kept out of it (the lock is held)."""
+    from fipy_granular import Silo, presets
+    from fipy_granular.errors import OutputError
+    out = tmp_path / "out"
+    assert main(["run", str(small), "-o", str(out), "--quiet"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.name != ".fipy-granular.lock"}
+    silo = Silo(presets.stratification(), 20.0, 40, 40.0, 80, feed=(0.5, 0.5))
+    with pytest.raises(OutputError) as exc:
+        silo.run(until=20.0, output=out, every=10.0)
+    assert "holds an earlier fipy-granular run; pass overwrite=True to replace it" in str(exc.value)
+    assert {p.name: p.read_bytes() for p in out.iterdir()
+            if p.name != ".fipy-granular.lock"} == before
+    silo.run(until=20.0, output=out, every=10.0, overwrite=True)
+    assert not (out / "metrics.json").exists() and len(read_pvd(out / "deposit.pvd")) == 3
+    # the model keeps the folder's lock: a run from another process is refused there
+    busy = cli("run", str(small), "-o", str(out), "--overwrite", "--quiet")
+    assert busy.returncode == 2 and "in use by another fipy-granular process" in busy.stderr
+    silo.run(until=40.0, output=out, every=10.0)  # the same model continues its series
+    assert len(read_pvd(out / "deposit.pvd")) == 5
+
+
 def test_version(capsys):
     import fipy_granular
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"fipy-granular {fipy_granular.__version__}"
+
+
+def test_pictures_are_never_drawn_through_a_planted_link(tmp_path):
+    """A link planted under a predictable temporary name is not written through.
+
+    (Pictures were drawn into ``.<name>.<pid>.tmp.png``: a link planted there made a
+    ``--resume`` write the picture over a file outside the output directory.)
+    """
+    import fipy_granular as fg
+    from fipy_granular.io import OutputDirectory
+    silo = fg.Silo(fg.presets.case_b(), 10.0, 10, 20.0, 10)
+    out = tmp_path / "out"
+    victim = tmp_path / "victim.png"
+    victim.write_text("precious")
+    with OutputDirectory(out, "new"):
+        (out / f".deposit.png.{os.getpid()}.tmp.png").symlink_to(victim)
+
+        def draw(model, path):
+            Path(path).write_bytes(b"\x89PNG picture")
+        job._draw(silo, out, [("deposit.png", draw)])
+    assert victim.read_text() == "precious"
+    assert (out / "deposit.png").read_bytes() == b"\x89PNG picture"
+    assert not (out / "deposit.png").is_symlink()
+    # a temporary file swapped for a link while the picture is drawn is not renamed in
+    def swap(model, path):
+        os.unlink(path)
+        os.symlink(victim, path)
+    with pytest.raises(job.WriteError, match="was replaced by something else"):
+        job._draw(silo, out, [("profiles.png", swap)])
+    assert victim.read_text() == "precious" and not (out / "profiles.png").exists()

@@ -19,11 +19,13 @@ An overwrite removes only files that are in the ledger *and* are named like
 an output of the package (:func:`removable`); the ledger itself is read as
 untrusted input (:func:`listed`).  A marked directory from before the ledger
 existed has its files named like the package's outputs adopted once (the
-rule of those versions).
+rule of those versions); a marker written since says so (``"ledger":
+true``), and a ledger missing there lists nothing.
 """
 
 import fnmatch
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -52,13 +54,19 @@ _LEDGER_MAX = 16 * 2**20  # bytes; 10,000 frames of three files take about 1 MB
 _cache = {}  # directory -> ((size, mtime_ns, ino), set of names)
 
 
+#: the package's temporary files: ``mkstemp`` names, ``.<output>.<8 characters>.tmp``, and
+#: for pictures ``.<output>.<8 characters>.tmp.<suffix>``
+_TEMPORARY = re.compile(r"\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp(?:\.[A-Za-z0-9]{1,8})?")
+
+
 def _is_temporary(name, patterns):
     """Whether ``name`` is a temporary file of the package for an output named by ``patterns``.
 
-    Atomic writes use ``.<name>.<random>.tmp``, pictures ``.<name>.<pid>.tmp<suffix>``.
+    Only the exact form ``mkstemp`` gives (:data:`_TEMPORARY`): a user's
+    ``.deposit.png.backup.tmp`` is not one.
     """
-    return any(fnmatch.fnmatchcase(name, f".{p}.*.tmp") or
-               fnmatch.fnmatchcase(name, f".{p}.*.tmp.*") for p in patterns)
+    match = _TEMPORARY.fullmatch(name)
+    return match is not None and _named_like_output(match.group("name"), patterns)
 
 
 def _named_like_output(name, patterns):
@@ -134,9 +142,19 @@ def _append(directory, names, new):
 
 
 def _names(directory):
-    """The ledger's names; a marked directory without a ledger adopts its outputs first."""
+    """The ledger's names.
+
+    Without a ledger: a marker that says the package keeps one (``"ledger":
+    true``, every marker since the ledger exists) means nothing was written
+    yet, or the ledger was removed: nothing is the package's.  Only a marker
+    of a version before the ledger has its outputs adopted (that version's
+    rule).
+    """
     names = listed(directory)
     if names is None:
+        from .outdir import read_marker
+        if (read_marker(directory) or {}).get("ledger") is True:
+            return set()
         patterns = _patterns_of(directory)
         adopted = sorted(n for n in os.listdir(directory) if _named_like_output(n, patterns)
                          and stat.S_ISREG(os.lstat(Path(directory) / n).st_mode))
@@ -158,8 +176,8 @@ def claim(path):
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
     name = path.name
-    if name in _OWN or not os.path.lexists(directory / MARKER):
-        return
+    if name in _OWN or _TEMPORARY.fullmatch(name) or not os.path.lexists(directory / MARKER):
+        return  # the package's own files, its temporary files (made by mkstemp), or not ours
     try:
         names = _names(directory)
         if name in names:
@@ -176,12 +194,14 @@ def claim(path):
 
 
 def unlisted(directory, patterns):
-    """Files (not directories) of ``directory`` named like an output that the ledger does not list."""
+    """Entries of ``directory`` named like an output that the ledger does not list.
+
+    Directories too: the run would fail on one when it writes that output.
+    """
     names = _names(directory)
     return sorted(n for n in os.listdir(directory)
                   if n not in _OWN and n not in names and _named_like_output(n, patterns)
-                  and not _is_temporary(n, patterns)
-                  and not stat.S_ISDIR(os.lstat(Path(directory) / n).st_mode))
+                  and not _is_temporary(n, patterns))
 
 
 def removable(directory, patterns):

@@ -186,6 +186,15 @@ class OutputDirectory:
     def _acquire(self):
         from filelock import FileLock, Timeout
         lock_path = self.path / LOCK_NAME
+        try:
+            if not stat.S_ISREG(os.lstat(lock_path).st_mode):
+                raise OutputError(f"{self._label()}: its lock {LOCK_NAME} is not a regular "
+                                  "file (tampered with); choose another --output")
+        except FileNotFoundError:
+            pass
+        except OSError as exc:
+            raise WriteError(f"lock {lock_path}: {describe_oserror(exc)}; nothing was "
+                             "written") from None
         lock = FileLock(str(lock_path), timeout=-1 if self.wait is None else self.wait)
         try:
             lock.acquire()
@@ -271,7 +280,7 @@ class OutputDirectory:
     # ------------------------------------------------------------ protocol
     def _write_marker(self):
         text = json.dumps({"written_by": "fipy_granular", "version": _version(),
-                           "kind": self.kind}) + "\n"
+                           "kind": self.kind, "ledger": True}) + "\n"
         atomic_write_text(self.path / MARKER, text, keep="nothing else was written")
 
     def __enter__(self):

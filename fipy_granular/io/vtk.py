@@ -406,20 +406,31 @@ class VTKSeries:
         return names
 
 
-def series_for(writers, output):
+def series_for(writers, output, overwrite=False):
     """The :class:`VTKSeries` in ``output`` kept in the dict ``writers`` (a model's), so that
     later runs of the same model continue its series.
 
-    The Python API follows the command line's rule: ``output`` must be missing, empty or
-    the package's own (it is marked as such); a directory with other files, or a file, is
-    refused with :class:`~fipy_granular.errors.OutputError` before anything is written.
+    The Python API follows the command line's rule
+    (:class:`~fipy_granular.io.outdir.OutputDirectory`): ``output`` must be
+    missing or empty, or, with ``overwrite``, the package's own (the
+    package's files in it are removed first); a directory with other files,
+    one a live run uses, or a file, is refused with
+    :class:`~fipy_granular.errors.OutputError` before anything is written.
+    The directory is marked and its lock is held while the model keeps the
+    series (a CLI run or another model is refused there meanwhile).
     """
     key = str(Path(output).resolve())
     if key not in writers:
-        from .outdir import OutputDirectory, directory_state
-        state = directory_state(Path(output))
-        if state != "own":
-            with OutputDirectory(output, "new", kind="run"):  # refuses, or marks it
-                pass
-        writers[key] = VTKSeries(output)
+        from ..errors import OutputError
+        from .outdir import OutputDirectory
+        directory = OutputDirectory(output, "overwrite" if overwrite else "new", kind="run")
+        try:
+            directory.__enter__()  # refuses, or marks it and takes its lock (kept)
+        except OutputError as exc:
+            text = str(exc).replace("give --overwrite to replace it or --resume to continue "
+                                    "it", "pass overwrite=True to replace it")
+            raise OutputError(text) from None
+        series = VTKSeries(output)
+        series.directory_lock = directory  # held as long as the model keeps the series
+        writers[key] = series
     return writers[key]
