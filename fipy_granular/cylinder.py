@@ -69,7 +69,7 @@ from ._jit import njit
 from .deposit import Deposit, exchange_all, surface_composition
 from .errors import CheckpointError, ParameterError, SimulationError, quote
 from .mixture import Mixture, _check_finite, _check_positive
-from .silo import _check_count, _check_state, start_surface
+from .silo import _check_count, _check_state, _check_stepping, start_surface
 from .surface import cylindrical as ck
 from .surface.kernel import (downhill_angle, exchange_rates, face_directions, land_on,
                              stable_dt)
@@ -340,18 +340,9 @@ class CylindricalSilo:
         if self.gamma_dt > 0.5:
             raise ParameterError(f"gamma_dt = {gamma_dt!r}: must be <= 0.5")
         self.dt_max = math.inf if dt_max is None else _check_positive("dt_max", dt_max)
-        if stepping not in ("fast", "reference"):
-            raise ParameterError(f"stepping = {quote(stepping)}: must be 'fast' or 'reference'")
-        self.stepping = stepping
+        self.stepping, self.fast_cfl, self.fast_uphill = _check_stepping(
+            stepping, fast_cfl, fast_uphill)
         self._fast = stepping == "fast"
-        self.fast_cfl = _check_positive("fast_cfl", fast_cfl)
-        if self.fast_cfl > 1.0:
-            raise ParameterError(f"fast_cfl = {quote(fast_cfl)}: must be <= 1 (a ring cannot "
-                                 "send out more than it holds)")
-        self.fast_uphill = _check_positive("fast_uphill", fast_uphill)
-        if self.fast_uphill > 1.0:
-            raise ParameterError(f"fast_uphill = {quote(fast_uphill)}: must be <= 1 (upwind "
-                                 "advection of the surface)")
         self._cfl = self.fast_cfl if self._fast else self.cfl
         if backend not in ("numba", "fipy"):
             raise ParameterError(f"backend = {quote(backend)}: must be 'numba' or 'fipy'")

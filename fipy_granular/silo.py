@@ -318,18 +318,9 @@ class Silo:
         if self.gamma_dt > 0.5:
             raise ParameterError(f"gamma_dt = {gamma_dt!r}: must be <= 0.5")
         self.dt_max = math.inf if dt_max is None else _check_positive("dt_max", dt_max)
-        if stepping not in ("fast", "reference"):
-            raise ParameterError(f"stepping = {quote(stepping)}: must be 'fast' or 'reference'")
-        self.stepping = stepping
+        self.stepping, self.fast_cfl, self.fast_uphill = _check_stepping(
+            stepping, fast_cfl, fast_uphill)
         self._fast = stepping == "fast"
-        self.fast_cfl = _check_positive("fast_cfl", fast_cfl)
-        if self.fast_cfl > 1.0:
-            raise ParameterError(f"fast_cfl = {quote(fast_cfl)}: must be <= 1 (a cell cannot "
-                                 "send out more than it holds)")
-        self.fast_uphill = _check_positive("fast_uphill", fast_uphill)
-        if self.fast_uphill > 1.0:
-            raise ParameterError(f"fast_uphill = {quote(fast_uphill)}: must be <= 1 (upwind "
-                                 "motion of the surface)")
         self._cfl = self.fast_cfl if self._fast else self.cfl
         if backend not in ("numba", "fipy"):
             raise ParameterError(f"backend = {backend!r}: must be 'numba' or 'fipy'")
@@ -676,6 +667,26 @@ def _check_state(state, spec):
             raise CheckpointError(f"checkpoint: {name!r} has values below {lo}")
         if hi is not None and arr.size and arr.max() > hi:
             raise CheckpointError(f"checkpoint: {name!r} has values above {hi}")
+
+
+def _check_stepping(stepping, fast_cfl, fast_uphill):
+    """``(stepping, fast_cfl, fast_uphill)`` checked (the silo's and the cylinder's).
+
+    ``stepping`` is "fast" or "reference"; both limits of the fast stepping
+    lie in (0, 1]: a cell cannot send out more than it holds, and the
+    surface's uphill motion is upwinded.  One-line :class:`ParameterError`.
+    """
+    if stepping not in ("fast", "reference"):
+        raise ParameterError(f"stepping = {quote(stepping)}: must be 'fast' or 'reference'")
+    fast_cfl = _check_positive("fast_cfl", fast_cfl)
+    if fast_cfl > 1.0:
+        raise ParameterError(f"fast_cfl = {quote(fast_cfl)}: must be <= 1 (a cell cannot "
+                             "send out more than it holds)")
+    fast_uphill = _check_positive("fast_uphill", fast_uphill)
+    if fast_uphill > 1.0:
+        raise ParameterError(f"fast_uphill = {quote(fast_uphill)}: must be <= 1 (upwind "
+                             "motion of the surface)")
+    return stepping, fast_cfl, fast_uphill
 
 
 def _check_count(name, value, minimum):
