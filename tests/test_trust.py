@@ -494,3 +494,26 @@ def test_pictures_are_never_drawn_through_a_planted_link(tmp_path):
     with pytest.raises(job.WriteError, match="was replaced by something else"):
         job._draw(silo, out, [("profiles.png", swap)])
     assert victim.read_text() == "precious" and not (out / "profiles.png").exists()
+
+
+def test_the_command_line_starts_without_numba_fipy_or_numpy():
+    """The package's names load when first used: the command line is up in milliseconds."""
+    code = ("import sys, fipy_granular, fipy_granular.cli; "
+            "print(sorted(m for m in ('numba', 'fipy', 'scipy', 'numpy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0 and out.stdout.strip() == "[]", (out.stdout, out.stderr)
+
+
+@pytest.mark.parametrize("delay", [0.1, 0.3, 0.8])
+def test_ctrl_c_while_the_libraries_load_gives_one_line_not_a_traceback(tmp_path, small, delay):
+    """SIGINT while numba, FiPy and the kernels load (before any stepping): exit 130."""
+    proc = subprocess.Popen([sys.executable, "-m", "fipy_granular", "run", str(small), "-o",
+                             str(tmp_path / "out"), "--quiet"], stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert "Traceback" not in err, err
+    assert proc.returncode in (0, 130), (proc.returncode, err)  # 0: it had finished already
+    assert len(err.strip().splitlines()) <= 1
