@@ -263,7 +263,8 @@ METRIC_UNITS = {
     "config_hash": "text: hash of the resolved config that reproduces the run",
     "rise_rate.measured": "d gamma (grain sizes per 1/gamma): d(mean h)/dt fitted over "
                           "the frames of the last quarter of the run",
-    "rise_rate.expected": "d gamma (grain sizes per 1/gamma): w = (J_1 + J_2)/L",
+    "rise_rate.expected": "d gamma (grain sizes per 1/gamma): w = (J_1 + J_2)/L, the feed "
+                          "poured over the same window as the measured rate",
     "rise_rate.note": "text: how rise_rate.measured is taken",
     "segregation_front.y": "d (grain sizes): height of the horizontal line read "
                            "(3/4 of the lowest surface height)",
@@ -352,6 +353,9 @@ def run_metrics(silo, frame_means=(), config_hash=None):
         ts, hs = np.array(tail, dtype=float).T
         if np.ptp(ts) > 0:
             measured = float(np.polyfit(ts, hs, 1)[0])
+            schedule = getattr(silo, "schedule", None)
+            if schedule is not None:  # what is poured in that window, over its span
+                w = sum(schedule.total(ts.min(), ts.max())) / (silo.length * np.ptp(ts))
     front = segregation_front(silo.deposit)
     lay = layer_measurement(silo.deposit)
     balance = silo.mass_balance()

@@ -8,6 +8,7 @@ checkpoint was written; ``--resume`` continues).  Never a traceback.
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -108,6 +109,15 @@ def _cmd_run(args):
         print(f"interrupted by signal {exc.args[0]}: checkpoint written in {output}; continue "
               f"with `fipy-granular run --resume {output}`", file=sys.stderr)
         return 130
+    except KeyboardInterrupt:  # outside the stepping: while loading, or writing the results
+        if (Path(output) / "checkpoint.npz").is_file():
+            print(f"interrupted: continue with `fipy-granular run --resume {output}`",
+                  file=sys.stderr)
+        else:
+            print("interrupted before the run started; nothing was written", file=sys.stderr)
+        return 130
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run is complete: a late Ctrl-C is moot
     if not args.quiet:
         mb = result["mass_balance"]
         print(f"done: {result['steps']} steps in {result['elapsed_s']:.1f} s "
@@ -251,6 +261,12 @@ def main(argv=None):
     except MemoryError:
         print("error: out of memory; lower silo.nx or silo.ny (`fipy-granular run --dry-run "
               "CONFIG` estimates a run)", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # the reader of the output went away (`... | head`)
+        try:
+            sys.stdout = open(os.devnull, "w")  # nothing more to say, not even at exit
+        except OSError:
+            pass
         return 1
     except OSError as exc:  # a disk or permission problem no writer wrapped
         print(f"error: {exc.filename or ''}: {exc.strerror or exc}; the last good files are "

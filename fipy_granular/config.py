@@ -513,6 +513,14 @@ def feed_schedule(cfg, flux=1.0, time=1.0):
         raise ConfigError(f"feed.kind = {quote(kind)}: {why}") from None
 
 
+def _peak_feed(cfg):
+    """The largest influx ``J1 + J2`` of a silo config's feed (it sets the rolling layer)."""
+    f = cfg["feed"]
+    if f.get("kind", "constant") == "constant":
+        return f["J1"] + f["J2"]
+    return feed_schedule(cfg).max_rate()
+
+
 def _check_feed(cfg):
     """The [feed] keys fit its kind; the schedule builds (ConfigError naming the key)."""
     f = cfg["feed"]
@@ -642,7 +650,7 @@ def _estimate_silo(cfg):
     line), ``checkpoint_bytes``, ``frames`` and ``disk_bytes`` (every frame
     when ``run.vtk``, plus the checkpoint).
     """
-    s, f, r = cfg["silo"], cfg["feed"], cfg["run"]
+    s, r = cfg["silo"], cfg["run"]
     plan = _plan(cfg)
     out = _sizes(s["nx"], s["ny"], r["frames"], r["vtk"])
     # a frame: 7 float64 cell arrays (compressed, an upper bound), fewer and smaller on request
@@ -651,7 +659,7 @@ def _estimate_silo(cfg):
     frame = arrays * width * s["nx"] * s["ny"] + 7 * 8 * s["nx"] + 4096
     out["disk_bytes"] += (r["frames"] + 1) * (frame - out["frame_bytes"]) if r["vtk"] else 0
     out["frame_bytes"] = frame
-    out["steps"] = int(math.ceil(_steps(s["length"], s["nx"], f["J1"] + f["J2"], r["cfl"],
+    out["steps"] = int(math.ceil(_steps(s["length"], s["nx"], _peak_feed(cfg), r["cfl"],
                                         r["gamma_dt"], plan["duration"], _fast(cfg))))
     return out
 
@@ -663,11 +671,14 @@ def _gb(n):
 def _check_steps(cfg, area):
     """Refuse a run of more than LIMITS['steps'] time steps, naming the key that made it long."""
     s, f, r = cfg["silo"], cfg["feed"], cfg["run"]
-    L, nx, J = s["length"], s["nx"], f["J1"] + f["J2"]
+    L, nx, J = s["length"], s["nx"], _peak_feed(cfg)
+    mean = (f["J1"] + f["J2"] if f.get("kind", "constant") == "constant"
+            else sum(feed_schedule(cfg).mean()))
 
     def steps(L=L, nx=nx, J=J, cfl=r["cfl"], gamma_dt=r["gamma_dt"], rise=r["rise"],
               duration=r["duration"], fast=_fast(cfg)):
-        d = duration if duration is not None else (area + rise * L) / J
+        # the peak feed J sets the step, the mean (scaled with it) the duration
+        d = duration if duration is not None else (area + rise * L) / (mean * J / _peak_feed(cfg))
         return _steps(L, nx, J, cfl, gamma_dt, d, fast)
 
     total = steps()

@@ -35,7 +35,7 @@ from .config import config_hash, estimate, load, resolve, to_toml
 from .controller import Controller, frame_times
 from .errors import CheckpointError, ConfigError, SimulationError, WriteError
 from .io.checkpoint import load_checkpoint, save_checkpoint
-from .io.atomic import atomic_write_text, describe_oserror
+from .io.atomic import atomic_write_text, describe_oserror, file_mode
 from .io.outdir import OutputDirectory
 from .kinds import kind_of
 
@@ -353,7 +353,10 @@ def _draw(silo, out, outputs):
         try:
             fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.",
                                        suffix=f".tmp{Path(name).suffix}")
-            os.close(fd)
+            try:  # the mode of any other file of the run (mkstemp makes it 0600)
+                os.fchmod(fd, file_mode(out / name))
+            finally:
+                os.close(fd)
             tmp = Path(tmp)
             draw(silo, tmp)
             if not stat.S_ISREG(os.lstat(tmp).st_mode):

@@ -107,8 +107,7 @@ class Kind:
         """Lines of ``fipy-granular info`` about the geometry."""
         s = cfg["silo"]
         return [f"  silo: L = {s['length']:g} d, {s['nx']} x {s['ny']} cells, geometry "
-                f"{s['geometry']!r}, start {s['initial']!r}",
-                f"  feed: J1 = {cfg['feed']['J1']:g}, J2 = {cfg['feed']['J2']:g} v d"]
+                f"{s['geometry']!r}, start {s['initial']!r}", "  " + _feed_text(cfg)]
 
     def metric_lines(self, m):
         """Lines of ``fipy-granular info`` about a finished run's metrics.json."""
@@ -300,6 +299,28 @@ def _in_units(cfg, pictures):
     if not has_units(record):
         return pictures
     return [(name, functools.partial(draw, units=record)) for name, draw in pictures]
+
+
+def _feed_text(cfg):
+    """The 2-D silo's feed in one line: its kind and the keys that kind uses (grain units)."""
+    from .config import _FEED_KEYS, feed_schedule
+    f = cfg["feed"]
+    kind = f.get("kind", "constant")
+    if kind == "constant":
+        return f"feed: J1 = {f['J1']:g}, J2 = {f['J2']:g} v d"
+    parts = []
+    for key in _FEED_KEYS[kind]:
+        value = f.get(key)
+        if value is None:
+            continue
+        if isinstance(value, list):
+            value = "[" + ", ".join(f"{v:g}" for v in value) + "]"
+        elif isinstance(value, float):
+            value = f"{value:g}"
+        parts.append(f"{key} = {value}")
+    mean = sum(feed_schedule(cfg).mean())
+    return (f"feed: {kind}, {', '.join(parts)} (v d and 1/gamma); mean J1 + J2 = {mean:.4g} "
+            "v d")
 
 
 def _clean(value):

@@ -49,3 +49,27 @@ def test_a_run_paused_every_few_steps_is_the_uninterrupted_run_bit_for_bit(name)
     for species in one.mass_balance().values():
         assert abs(species["relative_residual"]) < 1e-11
 
+
+
+def test_a_table_feed_is_what_info_and_the_metrics_describe(tmp_path, capsys):
+    """Fed for 40/gamma, then not: the last quarter's expected rise is 0, not the table's mean;
+    ``info`` shows the table, not the unused J1, J2."""
+    import json
+
+    from fipy_granular.cli import main
+    cfg = tmp_path / "t.toml"
+    cfg.write_text('[mixture]\npreset = "case-b"\n[silo]\nlength = 20.0\nnx = 40\n'
+                   '[feed]\nkind = "table"\ntimes = [0.0, 40.0, 120.0]\nJ1s = [0.6, 0.0, 0.0]\n'
+                   'J2s = [0.6, 0.0, 0.0]\n[run]\nduration = 120.0\nframes = 8\n'
+                   'pictures = false\nvtk = false\n')
+    out = tmp_path / "out"
+    assert main(["run", str(cfg), "-o", str(out), "--quiet"]) == 0
+    rise = json.loads((out / "metrics.json").read_text())["rise_rate"]
+    assert rise["expected"] == 0.0  # frames at 90, 105, 120: nothing poured after t = 40
+    assert abs(rise["measured"]) < 0.01 * 1.2 / 20.0  # the surface stands still, give or take
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 0
+    text = capsys.readouterr().out
+    feed = next(ln for ln in text.splitlines() if "feed:" in ln)
+    assert "table" in feed and "times = [0, 40, 120]" in feed and "J1 = " not in feed
+    assert "mean J1 + J2 = 0.4 v d" in feed  # 1.2 for 40 of 120

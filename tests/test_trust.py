@@ -517,3 +517,16 @@ def test_ctrl_c_while_the_libraries_load_gives_one_line_not_a_traceback(tmp_path
     assert "Traceback" not in err, err
     assert proc.returncode in (0, 130), (proc.returncode, err)  # 0: it had finished already
     assert len(err.strip().splitlines()) <= 1
+
+
+def test_pictures_get_the_mode_of_every_other_file(tmp_path, small):
+    """Readable as the run's other files are (mkstemp makes its files 0600)."""
+    out = tmp_path / "out"
+    old = os.umask(0o022)
+    try:
+        assert main(["run", str(small), "-o", str(out), "--quiet"]) == 0
+    finally:
+        os.umask(old)
+    modes = {p.name: p.stat().st_mode & 0o777 for p in out.iterdir()
+             if not p.name.startswith(".")}
+    assert modes["deposit.png"] == modes["profiles.png"] == modes["metrics.json"] == 0o644, modes

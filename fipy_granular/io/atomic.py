@@ -22,6 +22,7 @@ from ..errors import WriteError
 from .ledger import claim
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "describe_oserror", "fsync_directory",
+           "file_mode",
            "VTK_XML_SUFFIXES", "check_vtk_xml_tail"]
 
 #: suffixes of the VTK XML files whose tail (``</VTKFile>``) is checked
@@ -54,6 +55,14 @@ def _umask():
     old = os.umask(0o022)  # not thread safe, a fallback only
     os.umask(old)
     return old
+
+
+def file_mode(path):
+    """The mode a new version of ``path`` gets: the old file's, else ``0666`` less the umask."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        return 0o666 & ~_umask()
 
 
 def fsync_directory(directory):
@@ -115,11 +124,7 @@ def atomic_write_bytes(path, data, verify=None, keep=_DEFAULT_KEEP):
     fd, tmp = None, None
     try:
         fd, tmp = tempfile.mkstemp(dir=directory, prefix="." + path.name + ".", suffix=".tmp")
-        try:
-            mode = os.stat(path).st_mode & 0o7777
-        except OSError:
-            mode = 0o666 & ~_umask()
-        os.fchmod(fd, mode)
+        os.fchmod(fd, file_mode(path))
         offset = 0
         while offset < len(view):
             n = os.write(fd, view[offset:])
