@@ -4,7 +4,8 @@
    100 d, nr = 200, empty silo fed through the default spout (r_s = 2 d, R =
    d at its rim) until the surface has risen 50 d over the cone
    (:func:`fill_duration_cylindrical`); wall time, steps, cost per cell and
-   step, layer pairs at 0.7 and 0.85 r_w, and the mass balance.
+   step, layer pairs at 0.7 and 0.85 r_w (the run's metric: swing >= 0.5, upper three
+   quarters of the fill), and the mass balance.
 2. The cost per cell and step of both models on a heap, a fixed number of
    steps, nx = nr = 200 (medians of 5, interleaved; compile time excluded),
    with the same stepping, and the ratio cylinder / 2-D (target <= 1.3).
@@ -17,7 +18,7 @@ import sys
 import time
 
 import fipy_granular as fg
-from fipy_granular.cylinder import CylindricalSilo, fill_duration_cylindrical, layers_at
+from fipy_granular.cylinder import CylindricalSilo, fill_duration_cylindrical, layer_measurement
 
 MODES = ("reference", "fast")
 
@@ -50,7 +51,7 @@ def main(quick=False):
         cylinder_fill(rise=1.0, stepping=stepping)  # compile
         wall, m = cylinder_fill(rise=rise, stepping=stepping)
         bal = max(abs(v["relative_residual"]) for v in m.mass_balance().values())
-        pairs = [layers_at(m, f * 100.0)["count"] for f in (0.7, 0.85)]
+        pairs = [layer_measurement(m, f * 100.0)["count"] for f in (0.7, 0.85)]
         print(f"cylindrical fill (stratification, r_w = 100 d, nr = 200, rise {rise:g} d), "
               f"{stepping:9s}: {wall:6.2f} s, {m.steps:9d} steps, "
               f"{1e9 * wall / (m.steps * m.nr):5.1f} ns per cell-step, layer pairs at 0.7 "

@@ -117,13 +117,18 @@ def _cmd_run(args):
             print("interrupted before the run started; nothing was written", file=sys.stderr)
         return 130
     import signal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run is complete: a late Ctrl-C is moot
-    if not args.quiet:
-        mb = result["mass_balance"]
-        print(f"done: {result['steps']} steps in {result['elapsed_s']:.1f} s "
-              f"({result['wall_time_s']:.1f} s computing); mass residual "
-              f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
-              f"{_kind_text(output, result)}; output in {output}")
+    # the run is complete: a Ctrl-C while it is reported is moot (the handler is put back:
+    # an ignored SIGINT would be inherited by every process started later)
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        if not args.quiet:
+            mb = result["mass_balance"]
+            print(f"done: {result['steps']} steps in {result['elapsed_s']:.1f} s "
+                  f"({result['wall_time_s']:.1f} s computing); mass residual "
+                  f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
+                  f"{_kind_text(output, result)}; output in {output}")
+    finally:
+        signal.signal(signal.SIGINT, previous)
     return 0
 
 

@@ -346,6 +346,10 @@ def _resolve_grain_units(raw, base_dir):
         given = raw.get(section, {})
         for key in given:
             if key not in keys:
+                if section == "feed" and schema is not SCHEMA and key in SCHEMA["feed"]:
+                    raise ConfigError(f"feed.{_name(key)}: only the 2-D silo's feed has it (feed "
+                                      "schedules are for the [silo]; this feed is constant: "
+                                      f"{', '.join(keys)})")
                 raise ConfigError(f"{section}.{_name(key)}: unknown key{_suggest(key, keys)}")
         out[section] = {}
         for key, (kind_, default, _) in keys.items():

@@ -75,7 +75,7 @@ from .surface.kernel import (downhill_angle, exchange_rates, face_directions, la
                              stable_dt)
 
 __all__ = ["CylindricalSilo", "CylindricalDeposit", "fill_duration_cylindrical", "metrics",
-           "radial_segregation", "layers_at", "mean_height", "build", "plan", "METRIC_UNITS"]
+           "radial_segregation", "layers_at", "layer_measurement", "LAYER_LINES", "mean_height", "build", "plan", "METRIC_UNITS"]
 
 _THETA_MAX = 0.5 * math.pi
 OK, PAUSED, FULL, BROKEN = 0, 1, 2, 3
@@ -580,6 +580,33 @@ METRIC_UNITS = {
     "radial_segregation.surface_phi1_wall": "1 (volume fraction): the same over the "
                                             "outermost tenth",
 }
+#: the vertical lines of the layer measurement of a run (fractions of r_w)
+LAYER_LINES = (0.7, 0.85)
+for _f in LAYER_LINES:
+    _k = f"layers_{round(100 * _f)}"
+    METRIC_UNITS.update({
+        f"{_k}.r": f"d (grain sizes): the vertical line r = {_f:g} r_w",
+        f"{_k}.count": "1 (count): layer pairs there within the window (the 2-D silo's "
+                       "layer measurement: swing >= min_swing, upper three quarters of the fill)",
+        f"{_k}.wavelength": "d (grain sizes): mean height of a layer pair (null: fewer "
+                            "than two)",
+        f"{_k}.swing": "1 (volume fraction): mean change of phi_1 between extremes",
+        f"{_k}.z_from": "d (grain sizes): bottom of the window",
+        f"{_k}.z_to": "d (grain sizes): top of the window, the static surface",
+        f"{_k}.min_swing": "1 (volume fraction): smallest change between extremes counted",
+    })
+del _f, _k
+#: the dimensional metrics and their kinds (for their physical values, units.physical_metrics)
+METRIC_KINDS = {"t": "time", "grain_size": "length", "rise_rate.measured": "speed",
+                "rise_rate.expected": "speed", "radial_segregation.z": "length",
+                "radial_segregation.front_radius": "length"}
+for _f in LAYER_LINES:
+    for _k in ("r", "wavelength", "z_from", "z_to"):
+        METRIC_KINDS[f"layers_{round(100 * _f)}.{_k}"] = "length"
+for _sp in ("species1", "species2"):
+    for _k in ("poured", "rolling", "deposited"):
+        METRIC_KINDS[f"mass_balance.{_sp}.{_k}"] = "volume"
+del _f, _k
 for _sp in ("species1", "species2"):
     METRIC_UNITS.update({
         f"mass_balance.{_sp}.poured": f"{_D3}: volume poured through the spout, Q_a t",
@@ -677,13 +704,20 @@ def metrics(model, frame_means=(), config_hash=None):
     seg = radial_segregation(model)
     seg["z"] /= d
     seg["front_radius"] /= d
+    lines = {}
+    for frac in LAYER_LINES:
+        lay = layer_measurement(model, frac * model.radius)
+        lines[f"layers_{round(100 * frac)}"] = dict(
+            r=lay["r"] / d, count=lay["count"], wavelength=lay["wavelength"] / d,
+            swing=lay["swing"], z_from=lay["z_range"][0] / d, z_to=lay["z_range"][1] / d,
+            min_swing=lay["min_swing"])
     return _clean(dict(
         t=model.t * g, steps=model.steps, wall_time_s=model.wall_time, grain_size=d,
         config_hash=config_hash, mass_balance=balance,
         rise_rate=dict(measured=measured / (d * g), expected=model.rise_rate / (d * g),
                        note="d(mean h)/dt over the last quarter of the run, grain sizes "
                             "per 1/gamma"),
-        radial_segregation=seg, units=dict(METRIC_UNITS)))
+        radial_segregation=seg, **lines, units=dict(METRIC_UNITS)))
 
 
 def mean_height(model):
@@ -709,6 +743,33 @@ class _SectionView:
 
     def surface_height(self):
         return self._dep.surface_height()
+
+
+def layer_measurement(model, r, min_swing=None, window=None):
+    """The 2-D silo's layer measurement on the vertical line at radius ``r``.
+
+    As :func:`fipy_granular.analysis.layer_measurement`: heights from
+    ``floor + window (top - floor)`` to the static surface ``top`` of the
+    ring holding ``r``, extremes of phi_1 that stand out by ``min_swing``
+    (defaults: the 2-D silo's, 0.5 and a quarter of the fill left out).
+    Returns :func:`layers_at`'s dict with ``r``, ``z_range``, ``min_swing``
+    and ``window``.
+    """
+    from .analysis import LAYER_MIN_SWING, LAYER_WINDOW
+    min_swing = LAYER_MIN_SWING if min_swing is None else min_swing
+    window = LAYER_WINDOW if window is None else window
+    r = _check_finite("r", r)
+    if not model.spout_radius <= r <= model.radius:
+        raise ParameterError(f"r = {quote(r)}: must lie in [{model.spout_radius:g}, "
+                             f"{model.radius:g}]")
+    dep = model.deposit
+    i = min(int((r - model.spout_radius) / model.dr), model.nr - 1)
+    top = float(dep.surface_height()[i])
+    floor = float(dep.floor[i])
+    z_range = (floor + window * (top - floor), top)
+    out = layers_at(model, r, min_swing=min_swing, z_range=z_range)
+    out.update(r=float(r), z_range=z_range, min_swing=float(min_swing), window=float(window))
+    return out
 
 
 def layers_at(model, r, min_swing=0.1, z_range=None):

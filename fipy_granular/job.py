@@ -325,7 +325,7 @@ def _run(cfg, silo, plan, out, frames, frame_means, elapsed0, h_start, quiet, st
     if "units" in cfg:  # the config used physical units: the same numbers in lab units too
         from . import units
         record = units.record_of(cfg)
-        result["physical"] = units.physical_metrics(record, result)
+        result["physical"] = units.physical_metrics(record, result, kind.metric_kinds)
         result["config_physical"] = units.physical_values(record, cfg)
     atomic_write_text(out / "metrics.json", json.dumps(result, indent=2, default=float) + "\n")
     if cfg["run"]["vtk"]:
@@ -418,7 +418,8 @@ def dry_run(cfg=None, measure=True):
     if measure:
         cost = measure_cost(cfg)
         total = cost * cells * est["steps"]
-        lines.append(f"expected time: about {total:,.1f} s ({cost * 1e9:.0f} ns per cell and "
+        lines.append(f"expected time: about {total:,.1f} s of stepping, frames and pictures "
+                     f"aside ({cost * 1e9:.0f} ns per cell and "
                      "step, measured now)")
     return lines
 

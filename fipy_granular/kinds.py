@@ -29,6 +29,9 @@ class Kind:
 
     name = "silo"
 
+    #: dimensional metrics -> their kind, for the physical values (None: the 2-D silo's)
+    metric_kinds = None
+
     def build(self, cfg):
         """The model of a resolved config and its plan (``until``, ``grain_size``, ``gamma``)."""
         from .config import build
@@ -216,6 +219,11 @@ class CylinderKind(_VTKKind):
 
     name = "cylinder"
 
+    @property
+    def metric_kinds(self):
+        from .cylinder import METRIC_KINDS
+        return METRIC_KINDS
+
     def build(self, cfg):
         from .cylinder import build
         return build(cfg)
@@ -282,8 +290,13 @@ class CylinderKind(_VTKKind):
 
     def done_text(self, result):
         seg = result["radial_segregation"]
+        from .cylinder import LAYER_LINES
+        pairs = ", ".join(str(result[f"layers_{round(100 * f)}"]["count"]) for f in LAYER_LINES)
+        lines = " and ".join(f"{f:g}" for f in LAYER_LINES)
+        swing = result[f"layers_{round(100 * LAYER_LINES[0])}"]["min_swing"]
         return (f"laid phi1 at z = {seg['z']:.3g} d: {seg['phi1_axis']:.3g} (axis side), "
-                f"{seg['phi1_wall']:.3g} (wall side)")
+                f"{seg['phi1_wall']:.3g} (wall side); layer pairs at {lines} r_w "
+                f"(swing >= {swing:g}): {pairs}")
 
 
 def _in_units(cfg, pictures):

@@ -662,28 +662,31 @@ def _is_number(x):
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def physical_metrics(record, metrics):
+def physical_metrics(record, metrics, kinds=None):
     """``{"layers.wavelength": {"value": ..., "unit": "mm"}, ...}`` of a metrics dict.
 
     ``metrics`` is nested as :func:`fipy_granular.analysis.run_metrics`
-    returns it; every number whose dotted name is in ``METRIC_KINDS`` is
-    converted by :func:`to_physical`.  Empty without physical scales.
+    returns it; every number whose dotted name is in ``kinds`` (default
+    :data:`METRIC_KINDS`, the 2-D silo's; a model's own map, e.g. the
+    cylinder's volumes in d^3) is converted to :data:`DISPLAY_UNITS`.
+    Empty without physical scales.
     """
     if not has_units(record):
         return {}
+    kinds = METRIC_KINDS if kinds is None else kinds
     out = {}
 
     def walk(prefix, obj):
         for k, v in obj.items():
             name = f"{prefix}{k}"
+            kind = kinds.get(name)
             if isinstance(v, dict):
                 walk(f"{name}.", v)
-            elif name in METRIC_KINDS and isinstance(v, (int, float)) \
-                    and not isinstance(v, bool):
-                value, unit = to_physical(record, name, v)
-                out[name] = dict(value=value, unit=unit)
-            elif name in METRIC_KINDS and v is None:
-                out[name] = dict(value=None, unit=DISPLAY_UNITS[METRIC_KINDS[name]])
+            elif kind is not None and isinstance(v, (int, float)) and not isinstance(v, bool):
+                unit = DISPLAY_UNITS[kind]
+                out[name] = dict(value=to_unit(record, kind, v, unit), unit=unit)
+            elif kind is not None and v is None:
+                out[name] = dict(value=None, unit=DISPLAY_UNITS[kind])
 
     walk("", metrics)
     return out

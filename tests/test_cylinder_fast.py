@@ -110,3 +110,40 @@ def test_the_config_chooses_the_stepping(tmp_path):
     bad.write_text('[cylinder]\nradius = 20.0\n[run]\nstepping = "exact"\n')
     assert main(["run", str(bad), "-o", str(tmp_path / "out"), "--quiet"]) == 2
     assert not (tmp_path / "out").exists()
+
+
+def test_a_feed_schedule_in_a_cylinder_says_it_is_the_silos(tmp_path, capsys):
+    from fipy_granular.cli import main
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[cylinder]\nradius = 20.0\n[feed]\nkind = "square"\n')
+    assert main(["run", str(cfg), "--dry-run"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("error: feed.kind: only the 2-D silo's feed has it (feed schedules are for "
+                   "the [silo]; this feed is constant: Q1, Q2)")
+
+
+def test_a_cylinder_in_lab_units_reports_volumes_in_mm3_and_its_layers(tmp_path, capsys):
+    """Its volumes are d^3 (not the 2-D silo's d^2), and the layer count is in the metrics."""
+    import json
+
+    from fipy_granular.cli import main
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[units]\ngrain_size = "0.5 mm"\n[mixture]\npreset = "stratification"\n'
+                   '[cylinder]\nradius = "30 mm"\nnr = 120\n[run]\nrise = "12 mm"\nframes = 4\n'
+                   'pictures = false\nvtk = false\n')
+    out = tmp_path / "out"
+    assert main(["run", str(cfg), "-o", str(out)]) == 0
+    done = capsys.readouterr().out.strip().splitlines()[-1]
+    m = json.loads((out / "metrics.json").read_text())
+    phys = m["physical"]
+    poured = phys["mass_balance.species1.poured"]
+    assert poured["unit"] == "mm^3"
+    assert poured["value"] == pytest.approx(m["mass_balance"]["species1"]["poured"] * 0.5 ** 3,
+                                            rel=1e-12)
+    for key in ("layers_70", "layers_85"):
+        assert m[key]["min_swing"] == 0.5 and m[key]["count"] >= 0
+        assert phys[f"{key}.r"]["value"] == pytest.approx(m[key]["r"] * 0.5, rel=1e-12)
+    assert phys["layers_70.r"]["value"] == pytest.approx(0.7 * 30.0, rel=1e-12)
+    assert phys["radial_segregation.z"]["unit"] == "mm"
+    assert (f"layer pairs at 0.7 and 0.85 r_w (swing >= 0.5): {m['layers_70']['count']}, "
+            f"{m['layers_85']['count']}") in done

@@ -427,8 +427,9 @@ def test_the_python_api_never_writes_into_a_foreign_folder(tmp_path):
     mine.mkdir()
     (mine / "deposit.pvd").write_text("my own file")
     silo = Silo(presets.stratification(), 20.0, 40, 40.0, 80, feed=(0.5, 0.5))
-    with pytest.raises(OutputError, match="not a fipy-granular output directory"):
+    with pytest.raises(OutputError, match="not a fipy-granular output directory") as exc:
         silo.run(until=20.0, output=mine, every=10.0)
+    assert "overwrite=True cannot help" in str(exc.value) and "--" not in str(exc.value)
     assert (mine / "deposit.pvd").read_text() == "my own file"
     new = tmp_path / "run"
     silo.run(until=20.0, output=new, every=10.0)
@@ -530,3 +531,11 @@ def test_pictures_get_the_mode_of_every_other_file(tmp_path, small):
     modes = {p.name: p.stat().st_mode & 0o777 for p in out.iterdir()
              if not p.name.startswith(".")}
     assert modes["deposit.png"] == modes["profiles.png"] == modes["metrics.json"] == 0o644, modes
+
+
+def test_the_command_line_in_python_leaves_sigint_as_it_found_it(tmp_path, small):
+    """main() ignores a late Ctrl-C while it reports, then puts the handler back (an ignored
+    SIGINT is inherited by the processes started later: a sweep could not be stopped)."""
+    before = signal.getsignal(signal.SIGINT)
+    assert main(["run", str(small), "-o", str(tmp_path / "out")]) == 0
+    assert signal.getsignal(signal.SIGINT) is before

@@ -504,7 +504,7 @@ def _fmt6(x):
 
 def test_the_cylinder_has_no_feed_schedule():
     """The cylinder's [feed] is Q1, Q2 only (volume per time): schedules do not apply."""
-    with pytest.raises(ConfigError, match=r"^feed\.kind: unknown key"):
+    with pytest.raises(ConfigError, match=r"^feed\.kind: only the 2-D silo.s feed has it"):
         config.resolve({"cylinder": {}, "feed": {"kind": "square", "period": 10.0}})
     with pytest.raises(ConfigError, match=r"^feed\.period"):
         config.resolve({"units": UNITS, "cylinder": {}, "feed": {"period": "1 s"}})

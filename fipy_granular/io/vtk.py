@@ -427,8 +427,10 @@ def series_for(writers, output, overwrite=False):
         try:
             directory.__enter__()  # refuses, or marks it and takes its lock (kept)
         except OutputError as exc:
-            text = str(exc).replace("give --overwrite to replace it or --resume to continue "
-                                    "it", "pass overwrite=True to replace it")
+            text = (str(exc).replace("give --overwrite to replace it or --resume to continue "
+                                     "it", "pass overwrite=True to replace it")
+                    .replace("--overwrite cannot help", "overwrite=True cannot help")
+                    .replace("choose another --output", "choose another output"))
             raise OutputError(text) from None
         series = VTKSeries(output)
         series.directory_lock = directory  # held as long as the model keeps the series
