@@ -119,7 +119,10 @@ def _cmd_run(args):
     import signal
     # the run is complete: a Ctrl-C while it is reported is moot (the handler is put back:
     # an ignored SIGINT would be inherited by every process started later)
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: signals are not this thread's to change
+        previous = None
     try:
         if not args.quiet:
             mb = result["mass_balance"]
@@ -128,7 +131,8 @@ def _cmd_run(args):
                   f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
                   f"{_kind_text(output, result)}; output in {output}")
     finally:
-        signal.signal(signal.SIGINT, previous)
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     return 0
 
 

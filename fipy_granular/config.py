@@ -558,15 +558,23 @@ def _plan(cfg, base_dir=None):
         initial = np.maximum(floor, floor[0] + math.tan(math.radians(ang)) * x * L)
     else:
         initial = floor
-    J = sum(feed_schedule(cfg).mean()) if f.get("kind", "constant") != "constant" \
-        else f["J1"] + f["J2"]
+    schedule = feed_schedule(cfg) if f.get("kind", "constant") != "constant" else None
+    J = f["J1"] + f["J2"] if schedule is None else None
     area_to_heap = max(float(np.sum(heap_line - initial) * L / s["nx"]), 0.0)
     if r["duration"] is not None:
         duration = r["duration"]
-        poured = duration * J
+        poured = duration * J if schedule is None else sum(schedule.total(0.0, duration))
     else:
         poured = area_to_heap + r["rise"] * L
-        duration = poured / J
+        if schedule is None:
+            duration = poured / J
+        else:  # the time the schedule takes to pour it (a table that ends low: far longer)
+            try:
+                duration = schedule.time_to_pour(poured)
+            except ParameterError:
+                raise ConfigError(f"run.rise = {quote(r['rise'])}: the feed stops before "
+                                  "the silo is filled that far; give run.duration or a feed "
+                                  "that goes on") from None
     need = float(np.max(np.maximum(initial, floor[0] + slope * x * L))) + poured / L + 5.0
     return dict(floor=floor, initial=initial, duration=duration, poured=poured, need=need,
                 area_to_heap=area_to_heap)

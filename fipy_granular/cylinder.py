@@ -655,9 +655,13 @@ def radial_segregation(model, z=None):
             k = cross[0]
             front = float(model.r[k] + (mid - phi[k]) / (phi[k + 1] - phi[k]) * model.dr)
     surf = model.phi1
+
+    def ring_mean(rings):  # NaN where the tenth holds no ring (a very coarse grid)
+        values = surf[rings]
+        return float(values.mean()) if values.size else math.nan
     return dict(z=j * dep.dz + 0.5 * dep.dz, phi1_axis=pa, phi1_wall=pw, front_radius=front,
-                phi1_mean=mean(full), surface_phi1_axis=float(surf[inner_rings(model)].mean()),
-                surface_phi1_wall=float(surf[outer_rings(model)].mean()))
+                phi1_mean=mean(full), surface_phi1_axis=ring_mean(inner_rings(model)),
+                surface_phi1_wall=ring_mean(outer_rings(model)))
 
 
 def inner_rings(model):

@@ -77,6 +77,35 @@ class _Schedule:
         """The largest ``J_1 + J_2`` the schedule reaches."""
         raise NotImplementedError
 
+    def time_to_pour(self, volume):
+        """The time ``t`` at which ``V_1 + V_2`` poured since 0 reaches ``volume`` (exactly).
+
+        Bisection on the exact integral (to 1e-12 relative): a table without
+        ``repeat`` that ends high or low, a square wave stopped mid-period,
+        are all timed right (``volume / mean`` is not).  Raises
+        :class:`ParameterError` if the feed stops before ``volume`` is poured.
+        """
+        volume = float(volume)
+        if not volume > 0:
+            return 0.0
+        poured = lambda t: sum(self.total(0.0, t))  # noqa: E731 - non-decreasing in t
+        hi = max(volume / max(self.max_rate(), 1e-300), 1e-300)
+        for _ in range(200):
+            if poured(hi) >= volume:
+                break
+            hi *= 2.0
+        else:
+            raise ParameterError(f"feed = {quote(self.to_dict())}: stops before the volume "
+                                 f"{volume:g} is poured")
+        lo = 0.0
+        while hi - lo > 1e-12 * hi:
+            mid = 0.5 * (lo + hi)
+            if poured(mid) >= volume:
+                hi = mid
+            else:
+                lo = mid
+        return hi
+
     def __eq__(self, other):
         return type(self) is type(other) and self.to_dict() == other.to_dict()
 

@@ -206,9 +206,9 @@ class DrumKind(_VTKKind):
                 f"{_fmt(m['core_minus_rim'])}"]
 
     def done_text(self, result):
-        return (f"{result['rotations']:.3g} rotations, segregation index "
-                f"{result['segregation_index']:.3f}, core minus rim phi1 "
-                f"{result['core_minus_rim']:.3f}")
+        return (f"{_g(result['rotations'])} rotations, segregation index "
+                f"{_g(result['segregation_index'], '.3f')}, core minus rim phi1 "
+                f"{_g(result['core_minus_rim'], '.3f')}")
 
 
 class CylinderKind(_VTKKind):
@@ -294,8 +294,8 @@ class CylinderKind(_VTKKind):
         pairs = ", ".join(str(result[f"layers_{round(100 * f)}"]["count"]) for f in LAYER_LINES)
         lines = " and ".join(f"{f:g}" for f in LAYER_LINES)
         swing = result[f"layers_{round(100 * LAYER_LINES[0])}"]["min_swing"]
-        return (f"laid phi1 at z = {seg['z']:.3g} d: {seg['phi1_axis']:.3g} (axis side), "
-                f"{seg['phi1_wall']:.3g} (wall side); layer pairs at {lines} r_w "
+        return (f"laid phi1 at z = {_g(seg['z'])} d: {_g(seg['phi1_axis'])} (axis side), "
+                f"{_g(seg['phi1_wall'])} (wall side); layer pairs at {lines} r_w "
                 f"(swing >= {swing:g}): {pairs}")
 
 
@@ -312,6 +312,11 @@ def _in_units(cfg, pictures):
     if not has_units(record):
         return pictures
     return [(name, functools.partial(draw, units=record)) for name, draw in pictures]
+
+
+def _g(value, spec=".3g"):
+    """A number of a closing line, or "n/a" where the run has none (a null metric)."""
+    return "n/a" if value is None else format(value, spec)
 
 
 def _feed_text(cfg):
@@ -332,8 +337,9 @@ def _feed_text(cfg):
             value = f"{value:g}"
         parts.append(f"{key} = {value}")
     mean = sum(feed_schedule(cfg).mean())
-    return (f"feed: {kind}, {', '.join(parts)} (v d and 1/gamma); mean J1 + J2 = {mean:.4g} "
-            "v d")
+    over = "a period" if kind != "table" or f.get("repeat") else "the table's rows"
+    return (f"feed: {kind}, {', '.join(parts)} (v d and 1/gamma); mean J1 + J2 over {over} "
+            f"= {mean:.4g} v d")
 
 
 def _clean(value):

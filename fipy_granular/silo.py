@@ -205,7 +205,7 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
         Width L of the silo and the rise wanted (lengths).
     feed : (float, float) or schedule
         Influx ``(J_1, J_2)``, or a schedule of :mod:`fipy_granular.feed`
-        (its mean is used).
+        (the time it takes to pour the area, :meth:`time_to_pour`).
     floor, initial : callable or array_like, optional
         Floor height and initial surface as functions of x (or values on
         ``nx`` equal cells); default a flat empty silo.
@@ -219,9 +219,8 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     """
     length = _check_positive("length", length)
     rise = _check_finite("rise", rise)
-    if hasattr(feed, "mean"):
-        feed = feed.mean()
-    J = sum(float(j) for j in feed)
+    schedule = feed if hasattr(feed, "time_to_pour") else None
+    J = sum(float(j) for j in (feed.mean() if schedule is not None else feed))
     if not J > 0:
         raise ParameterError(f"feed = {feed!r}: J1 + J2 must be > 0")
     x = (np.arange(nx) + 0.5) * length / nx
@@ -235,6 +234,8 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     t11, t22, _, _ = mixture.angles
     heap = np.maximum(b, b[0] + math.tan(0.5 * (t11 + t22)) * x)
     area = max(float(np.sum(heap - h0)) * length / nx, 0.0)
+    if schedule is not None:  # the time the schedule takes to pour it, exactly
+        return schedule.time_to_pour(area + rise * length)
     return (area + rise * length) / J
 
 

@@ -147,3 +147,13 @@ def test_a_cylinder_in_lab_units_reports_volumes_in_mm3_and_its_layers(tmp_path,
     assert phys["radial_segregation.z"]["unit"] == "mm"
     assert (f"layer pairs at 0.7 and 0.85 r_w (swing >= 0.5): {m['layers_70']['count']}, "
             f"{m['layers_85']['count']}") in done
+
+
+def test_a_cylinder_too_small_to_measure_ends_with_its_line_not_a_traceback(tmp_path, capsys):
+    """Three rings: no inner or outer tenth to average; the closing line says n/a."""
+    from fipy_granular.cli import main
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[cylinder]\nradius = 12.0\nspout_radius = 2.0\nnr = 3\n[run]\nrise = 1.0\n'
+                   'frames = 2\npictures = false\nvtk = false\n')
+    assert main(["run", str(cfg), "-o", str(tmp_path / "out")]) == 0
+    assert "n/a (axis side)" in capsys.readouterr().out

@@ -72,4 +72,18 @@ def test_a_table_feed_is_what_info_and_the_metrics_describe(tmp_path, capsys):
     text = capsys.readouterr().out
     feed = next(ln for ln in text.splitlines() if "feed:" in ln)
     assert "table" in feed and "times = [0, 40, 120]" in feed and "J1 = " not in feed
-    assert "mean J1 + J2 = 0.4 v d" in feed  # 1.2 for 40 of 120
+    assert "mean J1 + J2 over the table's rows = 0.4 v d" in feed  # 1.2 for 40 of 120
+
+
+def test_a_table_that_ends_low_is_poured_for_as_long_as_it_takes():
+    """The fill's duration inverts the exact integral: 5 v d for a while, then 0.1 v d for good
+    (the table's mean over its rows, 2.55, would stop the pour at a small part of the rise)."""
+    from fipy_granular import fill_duration
+    feed = Table([0.0, 1.0], [2.5, 0.05], [2.5, 0.05], interpolation="step")
+    mix = presets.stratification()
+    t = fill_duration(mix, 20.0, 3.0, feed)
+    want_volume = fill_duration(mix, 20.0, 3.0, (0.5, 0.5)) * 1.0  # J = 1 v d: time = volume
+    assert sum(feed.total(0.0, t)) == pytest.approx(want_volume, rel=1e-11)
+    assert t == pytest.approx(1.0 + (want_volume - 5.0) / 0.1, rel=1e-11)
+    with pytest.raises(Exception, match="stops before"):
+        Table([0.0, 1.0], [1.0, 0.0], [1.0, 0.0]).time_to_pour(10.0)

@@ -539,3 +539,14 @@ def test_the_command_line_in_python_leaves_sigint_as_it_found_it(tmp_path, small
     before = signal.getsignal(signal.SIGINT)
     assert main(["run", str(small), "-o", str(tmp_path / "out")]) == 0
     assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_the_command_line_runs_in_a_thread(tmp_path, small):
+    """Signals belong to the main thread: main() in another one still finishes with 0."""
+    import threading
+    status = []
+    worker = threading.Thread(target=lambda: status.append(
+        main(["run", str(small), "-o", str(tmp_path / "out"), "--quiet"])))
+    worker.start()
+    worker.join(120)
+    assert status == [0]
