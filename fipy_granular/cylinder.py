@@ -67,9 +67,9 @@ import numpy as np
 from ._jit import njit
 
 from .deposit import Deposit, exchange_all, surface_composition
-from .errors import CheckpointError, ParameterError, SimulationError, quote
+from .errors import ParameterError, SimulationError, quote
 from .mixture import Mixture, _check_finite, _check_positive
-from .silo import _check_count, _check_state, _check_stepping, start_surface
+from .silo import SurfaceOnDeposit, _check_count, _check_stepping, start_surface
 from .surface import cylindrical as ck
 from .surface.kernel import (downhill_angle, exchange_rates, face_directions, land_on,
                              stable_dt)
@@ -259,7 +259,7 @@ def fill_duration_cylindrical(mixture, radius, rise, feed, spout_radius=None):
     return (cone + rise * math.pi * (rw - rs) * (rw + rs)) / Q
 
 
-class CylindricalSilo:
+class CylindricalSilo(SurfaceOnDeposit):
     """A cylindrical silo filled with a mixture from a spout on its axis.
 
     Parameters
@@ -362,28 +362,18 @@ class CylindricalSilo:
             raise ParameterError(f"height = {self.height!r}: below the initial surface "
                                  f"({np.max(h0):.4g})")
         self.deposit.lay_initial(h0 - b, phi_feed)
-        self.h = self.deposit.surface_height()
-        self.R1 = np.zeros(self.nr)
-        self.R2 = np.zeros(self.nr)
-        self.t = 0.0
-        self.steps = 0
-        self.wall_time = 0.0
-        self._initial_totals = self.deposit.totals()
-        self._table = mixture.collision_table(theta_max=_THETA_MAX)
-        self._fipy = None
-        self._writers = {}
+        self._start()
 
     # ------------------------------------------------------------------ state
     @property
-    def theta(self):
-        """Upwinded downhill angle of each ring (radians), the one the exchange sees."""
-        return downhill_angle(self.h, self.dr, self.small_angle, np.empty(self.nr))
+    def _spacing(self):
+        return self.dr
 
-    @property
-    def phi1(self):
-        """Composition phi_1 of the static surface layer."""
-        return surface_composition(self.deposit.layer1, self.deposit.layer2, self.R1, self.R2,
-                                   np.empty(self.nr))
+    def _poured(self):
+        return (self.feed[0] * self.t, self.feed[1] * self.t)
+
+    def _rolling(self, R):
+        return float((R * self.area).sum())
 
     @property
     def rise_rate(self):
@@ -396,54 +386,6 @@ class CylindricalSilo:
         F1, F2 = np.empty(self.nr + 1), np.empty(self.nr + 1)
         ck.radial_fluxes(self.h, self.R1, self.R2, self.face_area, self.mixture.v, F1, F2)
         return -F1, -F2
-
-    def mass_balance(self):
-        """Poured, rolling and deposited true volume of each species, and the relative residual."""
-        out = {}
-        dep = self.deposit.totals()
-        for a, (Q, R) in enumerate(((self.feed[0], self.R1), (self.feed[1], self.R2))):
-            poured = Q * self.t
-            rolling = float((R * self.area).sum())
-            deposited = dep[a] - self._initial_totals[a]
-            scale = max(poured, 1e-300)
-            out[f"species{a + 1}"] = dict(poured=poured, rolling=rolling, deposited=deposited,
-                                          relative_residual=(poured - rolling - deposited) / scale)
-        return out
-
-    def state(self):
-        """All that a checkpoint needs (arrays copied; the deposit's books per unit area)."""
-        return dict(h=self.h.copy(), R1=self.R1.copy(), R2=self.R2.copy(),
-                    t=self.t, steps=self.steps, **self.deposit.state())
-
-    def restore(self, state):
-        """Take a state from :meth:`state`; checked against :meth:`state_spec` and itself.
-
-        Raises :class:`~fipy_granular.errors.CheckpointError` when the state
-        does not fit this silo or does not hang together.
-        """
-        _check_state(state, self.state_spec())
-        d = self.deposit
-        v1, v2 = np.asarray(state["vol1"]), np.asarray(state["vol2"])
-        tol = 1e-9 * d.dy
-        if np.any(v1 + v2 > d.cap + tol):
-            raise CheckpointError("checkpoint: cell volumes exceed the cells' capacity")
-        why = d.stack_error(v1, v2, state["top"])
-        if why is not None:
-            raise CheckpointError(f"checkpoint: the deposit's books do not hang together: {why}")
-        if not np.allclose((v1 + v2).sum(axis=0), state["colvol"], rtol=1e-9, atol=tol):
-            raise CheckpointError("checkpoint: column volumes do not add up (colvol)")
-        if np.any(state["layer1"] + state["layer2"] > d.layer_volume * (1 + 1e-9) + tol):
-            raise CheckpointError("checkpoint: surface layers thicker than surface_layer")
-        surface = d.floor + state["colvol"] + state["layer1"] + state["layer2"]
-        if not np.allclose(state["h"], surface, rtol=1e-9, atol=tol):
-            raise CheckpointError("checkpoint: the surface h does not match the deposit")
-        self.h[...] = state["h"]
-        self.R1[...] = state["R1"]
-        self.R2[...] = state["R2"]
-        self.t = float(state["t"])
-        self.steps = int(state["steps"])
-        self.deposit.restore({k: state[k] for k in self.deposit.state()})
-        self._fipy = None
 
     def state_spec(self):
         """What a checkpoint must hold: ``name -> (shape, kind, low, high)`` (see Silo)."""

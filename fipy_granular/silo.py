@@ -239,7 +239,96 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     return (area + rise * length) / J
 
 
-class Silo:
+class SurfaceOnDeposit:
+    """What the 2-D silo and the cylinder share: a surface flow on a column deposit.
+
+    A subclass sets ``deposit``, ``mixture``, ``small_angle`` and the cell
+    width ``_spacing`` (dx, dr), calls :meth:`_start` at the end of its
+    constructor, and gives ``_poured()`` (volumes poured since t = 0) and
+    ``_rolling(R)`` (the volume of a rolling layer) for the mass balance.
+    The deposit's books per unit cell width (``deposit.dx``; 1 for the
+    cylinder, whose books are per unit ring area) make the checks of
+    :meth:`restore` the same for both.
+    """
+
+    def _start(self):
+        """The surface of the laid deposit, nothing rolling, time zero."""
+        n = self.deposit.nx
+        self.h = self.deposit.surface_height()
+        self.R1 = np.zeros(n)
+        self.R2 = np.zeros(n)
+        self.t = 0.0
+        self.steps = 0
+        self.wall_time = 0.0
+        self._initial_totals = self.deposit.totals()
+        self._table = self.mixture.collision_table(theta_max=_THETA_MAX)
+        self._fipy = None
+        self._writers = {}
+
+    @property
+    def theta(self):
+        """Upwinded downhill angle of each cell (radians), the one the exchange sees."""
+        return downhill_angle(self.h, self._spacing, self.small_angle, np.empty(self.h.size))
+
+    @property
+    def phi1(self):
+        """Composition phi_1 of the static surface layer."""
+        return surface_composition(self.deposit.layer1, self.deposit.layer2, self.R1, self.R2,
+                                   np.empty(self.h.size))
+
+    def mass_balance(self):
+        """Poured, rolling and deposited volume of each species, and the relative residual."""
+        out = {}
+        dep = self.deposit.totals()
+        total = self._poured()
+        for a, R in enumerate((self.R1, self.R2)):
+            poured = total[a]
+            rolling = self._rolling(R)
+            deposited = dep[a] - self._initial_totals[a]
+            scale = max(poured, 1e-300)
+            out[f"species{a + 1}"] = dict(poured=poured, rolling=rolling, deposited=deposited,
+                                          relative_residual=(poured - rolling - deposited) / scale)
+        return out
+
+    def state(self):
+        """All that a checkpoint needs (arrays copied)."""
+        return dict(h=self.h.copy(), R1=self.R1.copy(), R2=self.R2.copy(),
+                    t=self.t, steps=self.steps, **self.deposit.state())
+
+    def restore(self, state):
+        """Take a state from :meth:`state` (a checkpoint); checked against :meth:`state_spec`.
+
+        Raises :class:`~fipy_granular.errors.CheckpointError` when the state
+        does not fit this model or does not hang together (the volumes of a
+        column against its cells, the surface against the deposit).
+        """
+        _check_state(state, self.state_spec())
+        d = self.deposit
+        v1, v2 = np.asarray(state["vol1"]), np.asarray(state["vol2"])
+        tol = 1e-9 * d.dx * d.dy
+        if np.any(v1 + v2 > d.cap + tol):
+            raise CheckpointError("checkpoint: cell volumes exceed the cells' capacity")
+        why = d.stack_error(v1, v2, state["top"])
+        if why is not None:
+            raise CheckpointError(f"checkpoint: the deposit's books do not hang together: {why}")
+        if not np.allclose((v1 + v2).sum(axis=0), state["colvol"], rtol=1e-9,
+                           atol=1e-9 * d.dx * d.dy):
+            raise CheckpointError("checkpoint: column volumes do not add up (colvol)")
+        if np.any(state["layer1"] + state["layer2"] > d.layer_volume * (1 + 1e-9) + tol):
+            raise CheckpointError("checkpoint: surface layers thicker than surface_layer")
+        surface = d.floor + (state["colvol"] + state["layer1"] + state["layer2"]) / d.dx
+        if not np.allclose(state["h"], surface, rtol=1e-9, atol=1e-9 * d.dy):
+            raise CheckpointError("checkpoint: the surface h does not match the deposit")
+        self.h[...] = state["h"]
+        self.R1[...] = state["R1"]
+        self.R2[...] = state["R2"]
+        self.t = float(state["t"])
+        self.steps = int(state["steps"])
+        self.deposit.restore({k: state[k] for k in self.deposit.state()})
+        self._fipy = None  # rebuilt from the restored state at the next step
+
+
+class Silo(SurfaceOnDeposit):
     """A 2-D silo (granular Hele-Shaw cell) being filled with a mixture.
 
     Parameters
@@ -340,87 +429,23 @@ class Silo:
             raise ParameterError(f"height = {self.height!r}: below the initial surface "
                                  f"({np.max(h0):.4g})")
         self.deposit.lay_initial(h0 - b, phi_feed)
-        self.h = self.deposit.surface_height()
-        self.R1 = np.zeros(self.nx)
-        self.R2 = np.zeros(self.nx)
-        self.t = 0.0
-        self.steps = 0
-        self.wall_time = 0.0
-        self._initial_totals = self.deposit.totals()
-        self._table = mixture.collision_table(theta_max=_THETA_MAX)
-        self._fipy = None
-        self._writers = {}
+        self._start()
 
     # ------------------------------------------------------------------ state
     @property
-    def theta(self):
-        """Upwinded downhill angle of each cell (radians), the one the exchange sees."""
-        return downhill_angle(self.h, self.dx, self.small_angle, np.empty(self.nx))
+    def _spacing(self):
+        return self.dx
 
-    @property
-    def phi1(self):
-        """Composition phi_1 of the static surface layer."""
-        return surface_composition(self.deposit.layer1, self.deposit.layer2, self.R1, self.R2,
-                                   np.empty(self.nx))
+    def _poured(self):
+        return self.schedule.total(0.0, self.t)  # the schedule's exact integral
+
+    def _rolling(self, R):
+        return float(R.sum() * self.dx)
 
     @property
     def rise_rate(self):
         """``w = (J_1 + J_2) / L``, the steady rise of the surface (mean feed of a schedule)."""
         return sum(self.feed) / self.length
-
-    def mass_balance(self):
-        """Poured, rolling and deposited volume of each species, and the relative residual.
-
-        ``poured`` is the schedule's exact integral ``total(0, t)``.
-        """
-        out = {}
-        dep = self.deposit.totals()
-        total = self.schedule.total(0.0, self.t)
-        for a, R in enumerate((self.R1, self.R2)):
-            poured = total[a]
-            rolling = float(R.sum() * self.dx)
-            deposited = dep[a] - self._initial_totals[a]
-            scale = max(poured, 1e-300)
-            out[f"species{a + 1}"] = dict(poured=poured, rolling=rolling, deposited=deposited,
-                                          relative_residual=(poured - rolling - deposited) / scale)
-        return out
-
-    def state(self):
-        """All that a checkpoint needs (arrays copied)."""
-        return dict(h=self.h.copy(), R1=self.R1.copy(), R2=self.R2.copy(),
-                    t=self.t, steps=self.steps, **self.deposit.state())
-
-    def restore(self, state):
-        """Take a state from :meth:`state` (a checkpoint); checked against :meth:`state_spec`.
-
-        Raises :class:`~fipy_granular.errors.CheckpointError` when the state
-        does not fit this silo or does not hang together (the volumes of a
-        column against its cells, the surface against the deposit).
-        """
-        _check_state(state, self.state_spec())
-        d = self.deposit
-        v1, v2 = np.asarray(state["vol1"]), np.asarray(state["vol2"])
-        tol = 1e-9 * d.dx * d.dy
-        if np.any(v1 + v2 > d.cap + tol):
-            raise CheckpointError("checkpoint: cell volumes exceed the cells' capacity")
-        why = d.stack_error(v1, v2, state["top"])
-        if why is not None:
-            raise CheckpointError(f"checkpoint: the deposit's books do not hang together: {why}")
-        if not np.allclose((v1 + v2).sum(axis=0), state["colvol"], rtol=1e-9,
-                           atol=1e-9 * d.dx * d.dy):
-            raise CheckpointError("checkpoint: column volumes do not add up (colvol)")
-        if np.any(state["layer1"] + state["layer2"] > d.layer_volume * (1 + 1e-9) + tol):
-            raise CheckpointError("checkpoint: surface layers thicker than surface_layer")
-        surface = d.floor + (state["colvol"] + state["layer1"] + state["layer2"]) / d.dx
-        if not np.allclose(state["h"], surface, rtol=1e-9, atol=1e-9 * d.dy):
-            raise CheckpointError("checkpoint: the surface h does not match the deposit")
-        self.h[...] = state["h"]
-        self.R1[...] = state["R1"]
-        self.R2[...] = state["R2"]
-        self.t = float(state["t"])
-        self.steps = int(state["steps"])
-        self.deposit.restore({k: state[k] for k in self.deposit.state()})
-        self._fipy = None  # rebuilt from the restored state at the next step
 
     # ---------------------------------------------------------------- stepping
     def advance(self, t_end, max_steps=2**62):
