@@ -506,7 +506,7 @@ def test_the_command_line_starts_without_numba_fipy_or_numpy():
     assert out.returncode == 0 and out.stdout.strip() == "[]", (out.stdout, out.stderr)
 
 
-@pytest.mark.parametrize("delay", [0.1, 0.3, 0.8])
+@pytest.mark.parametrize("delay", [0.3, 0.8])  # past Python's own start-up
 def test_ctrl_c_while_the_libraries_load_gives_one_line_not_a_traceback(tmp_path, small, delay):
     """SIGINT while numba, FiPy and the kernels load (before any stepping): exit 130."""
     proc = subprocess.Popen([sys.executable, "-m", "fipy_granular", "run", str(small), "-o",
