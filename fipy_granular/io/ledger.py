@@ -116,6 +116,13 @@ def listed(directory):
 
 def _append(directory, names, new):
     path = Path(directory) / LEDGER
+    try:
+        linked = os.lstat(path).st_nlink > 1
+    except FileNotFoundError:
+        linked = False
+    if linked:  # opening a run rewrites a linked ledger (outdir.rewrite_ledger): linked since
+        raise OutputError(f"{quote(str(path))}: is a hard link to another file; it is not "
+                          "written through, choose another --output")
     with open(path, "a+b") as fh:
         end = fh.seek(0, os.SEEK_END)
         lead = b""

@@ -301,7 +301,10 @@ class OutputDirectory:
                         f"named like its output, not written by fipy-granular (not in "
                         f"{LEDGER}); move {'it' if len(foreign) == 1 else 'them'} away or "
                         "choose another --output")
-            if self.mode == "resume" and state == "own":  # what a kill left half-written
+            if self.mode == "resume" and state == "own":
+                if _linked(self.path / LEDGER):  # a hard link to a file
+                    rewrite_ledger(self.path)  # elsewhere: replaced, never written through
+                # what a kill left half-written:
                 for name in temporaries(self.path, RUN_PATTERNS if self.kind == "run"
                                         else SWEEP_PATTERNS):
                     try:
@@ -368,6 +371,14 @@ def _undo(made):
                 path.rmdir()
         except OSError:
             pass  # something else is there now: left in place
+
+
+def _linked(path):
+    """Whether ``path`` is a file with more than one name (a hard link)."""
+    try:
+        return os.lstat(path).st_nlink > 1
+    except FileNotFoundError:
+        return False
 
 
 def rewrite_ledger(directory):

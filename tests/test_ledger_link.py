@@ -1,0 +1,51 @@
+"""A ledger that is a hard link to a file elsewhere is never written through (issue 18's probe).
+
+The ledger (``io/ledger.py``) is appended to as outputs are written.  A
+ledger replaced by a hard link to a user's file outside the directory would
+have its appends land in that file; opening a run for ``--resume`` replaces
+such a ledger by a file of its own first, and an append that finds a link
+made later refuses in one line.
+"""
+
+import os
+
+import pytest
+
+from fipy_granular.errors import OutputError
+from fipy_granular.io.atomic import atomic_write_text
+from fipy_granular.io.names import LEDGER
+from fipy_granular.io.outdir import OutputDirectory
+
+
+def _linked_run(tmp_path):
+    out = tmp_path / "out"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "config.toml", "x = 1\n")
+    outside = tmp_path / "users_file.txt"
+    outside.write_bytes((out / LEDGER).read_bytes())
+    os.unlink(out / LEDGER)
+    os.link(outside, out / LEDGER)
+    return out, outside
+
+
+def test_resume_replaces_a_hard_linked_ledger(tmp_path):
+    out, outside = _linked_run(tmp_path)
+    before = outside.read_bytes()
+    with OutputDirectory(out, "resume"):
+        atomic_write_text(out / "metrics.json", "{}\n")
+    assert outside.read_bytes() == before  # the user's file: not a byte changed
+    assert os.stat(outside).st_nlink == 1 and os.stat(out / LEDGER).st_nlink == 1
+    assert (out / LEDGER).read_text().split() == ["config.toml", "metrics.json"]
+
+
+def test_a_link_made_during_a_run_is_refused_not_written_through(tmp_path):
+    out = tmp_path / "out"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "config.toml", "x = 1\n")
+        outside = tmp_path / "users_file.txt"
+        os.link(out / LEDGER, outside)
+        before = outside.read_bytes()
+        with pytest.raises(OutputError, match="hard link"):
+            atomic_write_text(out / "metrics.json", "{}\n")
+        assert outside.read_bytes() == before
+        assert not (out / "metrics.json").exists()
