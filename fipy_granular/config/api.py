@@ -68,6 +68,9 @@ def resolve(raw=None, base_dir=None):
                               "2-D flows of a cell (area per time) use a gap; this config has "
                               "none, so it would be ignored")
         out["units"] = units.units_section(record)
+    elif out.get("run", {}).get("coordinates") == "physical":
+        raise ConfigError("run.coordinates = 'physical': needs [units] grain_size (this "
+                          "config is in grain units, and so are its series)")
     return out
 
 

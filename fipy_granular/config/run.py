@@ -10,7 +10,11 @@ from ..errors import ConfigError, ParameterError
 from ..numerics.stepping import check_reference, check_stepping
 from .base import LIMITS, check_all
 
-__all__ = ["RUN", "check_run", "run_keys"]
+__all__ = ["RUN", "check_run", "run_keys", "COORDINATES"]
+
+#: the values of ``run.coordinates``: the series' points in grain sizes (the default, the
+#: files as always) or in metres (a config with ``[units]``)
+COORDINATES = ("grains", "physical")
 
 #: the [run] keys: key -> (type, default, unit and meaning[, unit kind])
 RUN = {
@@ -31,6 +35,11 @@ RUN = {
     "fields": (str, None, "'all' cell arrays of the deposit in each frame, or 'lab': phi1, "
                           "fill, t_laid only (a third of the size); default by size: 'all' "
                           "up to 250,000 deposit cells, 'lab' past it"),
+    "coordinates": (str, None, "the points of the ParaView series (VTK, XDMF, the "
+                               "cylinder's 3-D view): 'grains' (default: grain sizes d) or "
+                               "'physical' (metres, the grain size of [units] times the "
+                               "grain units; needs [units]); the arrays and times stay in "
+                               "grain units either way"),
     "pictures": (bool, True, "write the pictures at the end (silo and cylinder: deposit.png, "
                              "profiles.png; drum: drum.png, segregation.png, drum.gif)"),
     "checkpoint_seconds": (float, 30.0, "wall-clock seconds between checkpoints (taken at "
@@ -76,6 +85,13 @@ def check_run(cfg, checks=()):
             check_stepping(r["stepping"], r["fast_cfl"], r["fast_uphill"])
     except ParameterError as exc:
         raise ConfigError(f"run.{exc}") from None
+    if "coordinates" in r:
+        check_all(cfg, [("run.coordinates", r["coordinates"] in (None,) + COORDINATES,
+                         "must be 'grains' or 'physical'")])
+        if r["coordinates"] in (None, "grains"):
+            # the default stays out of the resolved config: its hash (and the resume of a
+            # run made before the key) is unchanged
+            del r["coordinates"]
     if "backend" in r:
         check_all(cfg, [("run.backend", r["backend"] in ("numba", "fipy"),
                          "must be 'numba' or 'fipy'")])

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..analysis import clean
 
-__all__ = ["Geometry", "in_units", "fmt", "num"]
+__all__ = ["Geometry", "in_units", "fmt", "num", "coordinate_scale"]
 
 
 class Geometry:
@@ -114,7 +114,7 @@ class Geometry:
     def frame_writers(self, out, frames, cfg):
         """Handlers ``fn(model)`` that write one frame into ``out`` (``frames``: already written)."""
         from ..io.vtk import VTKSeries
-        series = VTKSeries(out, frames=frames)
+        series = VTKSeries(out, frames=frames, scale=coordinate_scale(cfg))
         return [lambda m: series.write_datasets(m.t, m.frame_datasets())]
 
     def frame_value(self, model):
@@ -201,6 +201,20 @@ def in_units(cfg, pictures):
     if not has_units(record):
         return pictures
     return [(name, functools.partial(draw, units=record)) for name, draw in pictures]
+
+
+def coordinate_scale(cfg):
+    """The factor of the series' point coordinates of a config: 1 (the points in grain
+    units, as always) unless ``run.coordinates = "physical"``, then the metres of the
+    model's length unit: the ``[units]`` grain size over the mixture's ``v / gamma`` (1 in
+    a resolved config, whose lengths are grain sizes).  The frames, the cylinder's 3-D view
+    and the drum's series all take it; arrays and times are not scaled."""
+    if not isinstance(cfg, dict) or (cfg.get("run") or {}).get("coordinates") != "physical":
+        return 1.0
+    from ..config.units import record_of
+    record = record_of(cfg)
+    m = cfg.get("mixture") or {}
+    return float(record["grain_size"]) * float(m.get("gamma", 1.0)) / float(m.get("v", 1.0))
 
 
 def num(value, spec=".3g"):

@@ -13,6 +13,9 @@ flushed, ``fsync``-ed, verified (it ends with ``</VTKFile>``) and renamed
 :class:`~fipy_granular.errors.WriteError` and leaves the last good frame and
 ``.pvd`` files as they were, so ParaView still opens the series.
 
+``VTKSeries(..., scale=)`` multiplies every point's coordinates by ``scale``
+(:func:`scale_points`: a run with ``run.coordinates = "physical"`` writes its
+points in metres); the arrays and the times are written as given.
 ``VTKSeries(..., compressor=, level=)`` sets the compression (zlib, lz4,
 lzma or none; the default is VTK's zlib at level 5).  For a series of one
 mesh in HDF5 files see :mod:`fipy_granular.io.xdmf`.
@@ -34,6 +37,7 @@ from .atomic import atomic_write_bytes, atomic_write_text
 from .names import describe_oserror
 
 __all__ = ["VTKSeries", "read_pvd", "serialize_dataset", "check_compression", "series_for",
+           "scale_points", "check_scale",
            "surface_line", "surface_arrays", "surface_line_bytes", "SURFACE_ARRAYS",
            "PVD_MAX_BYTES", "COMPRESSORS"]
 
@@ -218,6 +222,41 @@ def serialize_dataset(dataset, ext, compressor="zlib", level=None):
     return text.encode("utf-8", "surrogateescape") if isinstance(text, str) else bytes(text)
 
 
+def check_scale(scale):
+    """``scale`` (the factor of the points' coordinates) as a float: finite and > 0, or
+    :class:`ParameterError` with one line."""
+    if isinstance(scale, bool) or not isinstance(scale, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(scale) and scale > 0):
+        raise ParameterError(f"scale = {quote(scale)}: the factor of the points' coordinates, "
+                             "a finite number > 0")
+    return float(scale)
+
+
+def scale_points(dataset, scale):
+    """``dataset`` with its points' coordinates times ``scale``; its arrays are shared.
+
+    ``scale == 1`` gives ``dataset`` itself (the file as always, bit for bit).
+    Otherwise a shallow copy: an ``ImageData`` gets its origin and spacing
+    scaled (it stays an image), any other dataset its points (a new array), so
+    the dataset passed in is not changed.  A physical run's series
+    (``run.coordinates = "physical"``) is its grain-unit series with ``scale``
+    the grain size in metres.
+    """
+    scale = check_scale(scale)
+    if scale == 1.0:
+        return dataset
+    import pyvista as pv
+    out = dataset.copy(deep=False)
+    if isinstance(out, pv.ImageData):
+        out.origin = tuple(float(o) * scale for o in dataset.origin)
+        out.spacing = tuple(float(h) * scale for h in dataset.spacing)
+    else:
+        # new vtkPoints: the shallow copy shares the dataset's, which must stay as they are
+        out.SetPoints(pv.vtk_points(np.asarray(dataset.points, dtype=float) * scale,
+                                    deep=True))
+    return out
+
+
 #: the point arrays of a surface line (the frames of the 2-D silo and of the cylinder), in
 #: the order they are written: the surface height, the rolling layers, the downhill angle
 #: (radians) and the static surface's composition
@@ -284,6 +323,9 @@ class VTKSeries:
     compressor, level : optional
         The compression of every file (:func:`serialize_dataset`; default
         zlib at VTK's level 5, as always).
+    scale : float, optional
+        The factor of every point's coordinates (:func:`scale_points`); default 1,
+        the datasets as given.
 
     Attributes
     ----------
@@ -291,9 +333,10 @@ class VTKSeries:
         The frame times of the series, in order.
     """
 
-    def __init__(self, directory, frames=None, compressor="zlib", level=None):
+    def __init__(self, directory, frames=None, compressor="zlib", level=None, scale=1.0):
         self.directory = Path(directory)
         self.compressor, self.level = check_compression(compressor, level)
+        self.scale = check_scale(scale)
         self.frames = _check_frames(frames)
         self._kinds = {}
         try:
@@ -325,6 +368,7 @@ class VTKSeries:
         names = {}
         for stem, (data, ext) in datasets.items():
             name = f"{stem}_{k:05d}.{ext}"
+            data = scale_points(data, self.scale)
             try:
                 if (self.compressor, self.level) == ("zlib", None):
                     blob = serialize_dataset(data, ext)  # today's call, exactly

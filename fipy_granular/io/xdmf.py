@@ -53,7 +53,7 @@ import numpy as np
 from ..errors import CheckpointError, ParameterError, WriteError, quote
 from .atomic import atomic_write_bytes, atomic_write_text
 from .names import describe_oserror
-from .vtk import _check_frames
+from .vtk import _check_frames, check_scale
 
 __all__ = ["XDMFSeries", "read_series", "GZIP_LEVEL"]
 
@@ -109,6 +109,10 @@ class XDMFSeries:
         The times of the frames already written (a resumed run keeps them in
         its checkpoint).  Frames at or after the time of the next write are
         dropped then and re-written.  The index on disk is never read.
+    scale : float, optional
+        The factor of the mesh points' coordinates (default 1: as given); a run
+        with ``run.coordinates = "physical"`` passes the grain size in metres.
+        The arrays and the times are written as given.
 
     Attributes
     ----------
@@ -116,12 +120,13 @@ class XDMFSeries:
         The frame times of the series, in order.
     """
 
-    def __init__(self, directory, stem="deposit", frames=None):
+    def __init__(self, directory, stem="deposit", frames=None, scale=1.0):
         if not isinstance(stem, str) or not _STEM.match(stem):
             raise ParameterError(f"stem = {quote(stem)}: a plain name (a letter, then letters, "
                                  "digits, _ or -)")
         self.directory = Path(directory)
         self.stem = stem
+        self.scale = check_scale(scale)
         self.frames = _check_frames(frames)
         self._verify_frames()
         self._mesh = None  # (points, cells) written by this object
@@ -196,6 +201,8 @@ class XDMFSeries:
         if not math.isfinite(t):
             raise ValueError(f"t = {t!r}: a frame time must be finite")
         points, cells = np.asarray(points), np.asarray(cells)
+        if self.scale != 1.0:
+            points = points * self.scale
         point_data = dict(point_data or {})
         names = list(point_data) + list(cell_data)
         for name in names:

@@ -17,7 +17,30 @@ from .kernel import downhill_angle
 from ..physics.mixture import check_angle
 from .stepping import BROKEN, FULL, MAX_STEPS, THETA_MAX
 
-__all__ = ["SurfaceOnDeposit", "start_surface", "heap_line", "area_to_heap", "column_state_spec"]
+__all__ = ["SurfaceOnDeposit", "start_surface", "heap_line", "area_to_heap", "column_state_spec",
+           "default_cells", "CELLS_PER_GRAIN"]
+
+#: cells per grain size of the default grid along the slope (the 2-D silo's ``nx``, the
+#: cylinder's ``nr``): the layer wavelength converges at first order in dx/d, within about
+#: 2.5% of the dx = d/4 grid at d/2 (README, "Grid"; docs/model.md, section 6.6;
+#: ``python scripts/nx_convergence.py``)
+CELLS_PER_GRAIN = 2
+
+
+def default_cells(span, grain_size=1.0, least=3):
+    """The default number of cells along a slope of length ``span``: ``CELLS_PER_GRAIN`` per
+    grain size, ``ceil(2 span / d)``, at least ``least``.
+
+    The one rule of the 2-D silo's ``nx`` (``span = L``) and the cylinder's ``nr``
+    (``span = r_w``, so ``dr = (r_w - r_s) / nr <= d/2``), for the configs, their dry
+    runs and the Python API alike.  ``span / d`` is rounded to 9 digits first, so a width
+    given in laboratory units (``"30 cm"`` of 0.8 mm grains: 375.00000000000006 d) gets
+    the cells of the round number (750).
+    """
+    cells = round(CELLS_PER_GRAIN * float(span) / float(grain_size), 9)
+    if not math.isfinite(cells):
+        raise ParameterError(f"span = {quote(span)}: must be finite")
+    return max(int(least), int(math.ceil(cells)))
 
 
 def heap_line(floor, foot, slope, from_wall, scale=1.0):

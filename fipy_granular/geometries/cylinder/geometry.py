@@ -2,7 +2,8 @@
 
 from ...config.flow import cell_state_names
 from ...numerics.state import column_state_spec
-from ..base import Geometry, flow_lines, fmt, in_units, mass_balance_line, num
+from ..base import (Geometry, coordinate_scale, flow_lines, fmt, in_units, mass_balance_line,
+                    num)
 from . import schema
 
 __all__ = ["GEOMETRY", "CylinderGeometry"]
@@ -53,12 +54,23 @@ class CylinderGeometry(Geometry):
         return in_units(cfg, [("deposit.png", deposit_figure),
                               ("profiles.png", radial_profiles_figure)])
 
+    def build(self, cfg):
+        """The model and plan of :func:`.schema.build`; the model keeps the factor of its
+        3-D view's points (``run.coordinates``, :func:`~..base.coordinate_scale`)."""
+        model, plan = schema.build(cfg)
+        model.view3d_scale = coordinate_scale(cfg)  # final_outputs reads it
+        return model, plan
+
     def final_outputs(self, model, cfg=None):
         """``silo3d.vtu`` (bounded, :data:`~.output.VIEW3D_CELLS`) unless ``run.view3d`` is
-        false (the config's, else the one :func:`~.schema.build` set on the model)."""
+        false (the config's, else the one :func:`~.schema.build` set on the model); its
+        points in metres with ``run.coordinates = "physical"``."""
+        import functools
         from .output import write_3d
         on = getattr(model, "view3d", True) if cfg is None else cfg["run"].get("view3d", True)
-        return [("silo3d.vtu", write_3d)] if on else []
+        scale = getattr(model, "view3d_scale", 1.0) if cfg is None else coordinate_scale(cfg)
+        write = write_3d if scale == 1.0 else functools.partial(write_3d, scale=scale)
+        return [("silo3d.vtu", write)] if on else []
 
     def notes(self, cfg):
         """The flow notes, and a thin law whose rolling layer at the spout's rim,

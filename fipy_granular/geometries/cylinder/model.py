@@ -70,7 +70,7 @@ from ...numerics import rings as ck
 from ...numerics import rings_flow as rf
 from ...numerics.deposit import Deposit, exchange_all, surface_composition
 from ...numerics.kernel import downhill_angle, exchange_rates, face_directions
-from ...numerics.state import SurfaceOnDeposit, start_surface
+from ...numerics.state import SurfaceOnDeposit, default_cells, start_surface
 from ...numerics.stepping import (BROKEN, FULL, OK, PAUSED, THETA_MAX, check_reference,
                                   check_stepping, end_step, fast_dt_rings, land_on, stable_dt)
 from ...physics.flow import flow_law
@@ -278,10 +278,12 @@ class CylindricalSilo(SurfaceOnDeposit):
     mixture : Mixture
     radius : float
         Wall radius ``r_w``.
-    nr : int
-        Rings of ``[r_s, r_w]`` (surface mesh and deposit columns).
+    nr : int, optional
+        Rings of ``[r_s, r_w]`` (surface mesh and deposit columns); default 2 per
+        grain size of the wall radius, ``ceil(2 r_w / d)``, so ``dr <= d/2``
+        (:func:`~fipy_granular.numerics.state.default_cells`, the configs' rule).
     height : float
-        Height H of the (r, z) section kept as the deposit.
+        Height H of the (r, z) section kept as the deposit (required).
     nz : int
         Rows of the deposit section.
     feed : (float, float), optional
@@ -321,7 +323,8 @@ class CylindricalSilo(SurfaceOnDeposit):
         per-ring state is ``silo.P1`` and ``silo.flowing`` (numba backend only).
     """
 
-    def __init__(self, mixture, radius, nr, height, nz, feed=None, spout_radius=None,
+    def __init__(self, mixture, radius, nr=None, height=None, nz=None, feed=None,
+                 spout_radius=None,
                  initial="empty", heap_angle=None, surface_layer=None, small_angle=False,
                  floor=None, backend="numba", cfl=0.2, gamma_dt=0.1, dt_max=None,
                  stepping="fast", fast_cfl=1.0, fast_uphill=0.8, flow=None, law=None,
@@ -337,7 +340,7 @@ class CylindricalSilo(SurfaceOnDeposit):
             raise ParameterError(f"spout_radius = {quote(spout_radius)}: must be smaller than "
                                  f"radius = {self.radius:g}")
         self.height = check_positive("height", height)
-        self.nr = check_count("nr", nr, 3)
+        self.nr = check_count("nr", default_cells(self.radius, d) if nr is None else nr, 3)
         self.nz = check_count("nz", nz, 1)
         if feed is None:
             q = math.pi * self.spout_radius * mixture.v * d

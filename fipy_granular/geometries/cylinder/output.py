@@ -25,7 +25,7 @@ import numpy as np
 
 from ...errors import ParameterError, WriteError, quote
 from ...io.atomic import atomic_write_bytes
-from ...io.vtk import serialize_dataset, surface_line, surface_line_bytes
+from ...io.vtk import scale_points, serialize_dataset, surface_line, surface_line_bytes
 
 __all__ = ["VIEW3D_CELLS", "SECTION_FIELDS", "datasets", "frame_bytes", "swept_grid",
            "view3d_bytes", "write_3d"]
@@ -179,9 +179,11 @@ def swept_grid(model, sweep=270.0, segments=None, max_cells=VIEW3D_CELLS):
     return solid
 
 
-def write_3d(model, path, sweep=270.0, max_cells=VIEW3D_CELLS):
+def write_3d(model, path, sweep=270.0, max_cells=VIEW3D_CELLS, scale=1.0):
     """Write :func:`swept_grid` (at most ``max_cells`` hexahedra) to ``path`` (``.vtu``)
-    atomically; returns the Path.
+    atomically; returns the Path.  ``scale`` multiplies the points' coordinates
+    (:func:`~fipy_granular.io.vtk.scale_points`; ``run.coordinates = "physical"``: the
+    grain size in metres), the arrays stay as they are.
 
     Raises :class:`~fipy_granular.errors.WriteError` when the file cannot be
     written (the previous file, if any, is kept).
@@ -189,7 +191,7 @@ def write_3d(model, path, sweep=270.0, max_cells=VIEW3D_CELLS):
     path = Path(path)
     if path.suffix != ".vtu":
         raise ParameterError(f"path = {quote(str(path))}: the 3-D view is a .vtu file")
-    solid = swept_grid(model, sweep, max_cells=max_cells)
+    solid = scale_points(swept_grid(model, sweep, max_cells=max_cells), scale)
     try:
         blob = serialize_dataset(solid, "vtu")
     except (RuntimeError, MemoryError) as exc:

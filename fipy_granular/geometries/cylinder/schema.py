@@ -17,7 +17,7 @@ from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.run import RUN, check_run
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.rings import ring_geometry
-from ...numerics.state import heap_line
+from ...numerics.state import default_cells, heap_line
 from ...numerics.stepping import estimate_dt_rings, estimate_dt_rings_flow, nominal_cos2
 from ...physics.mixture import check_angle
 from .output import VIEW3D_CELLS, frame_bytes, view3d_bytes
@@ -29,7 +29,8 @@ CYLINDER = {
     "radius": (float, 100.0, "grain sizes: wall radius r_w", "length"),
     "spout_radius": (float, 2.0, "grain sizes: spout radius r_s (the feed enters at r_s; "
                                  "R ~ 1/r diverges at the axis), 0 < r_s < radius", "length"),
-    "nr": (int, 200, "rings of [r_s, r_w], 3 or more"),
+    "nr": (int, None, "rings of [r_s, r_w], 3 or more; default 2 per grain size of the "
+                      "wall radius, ceil(2 radius) (200 for radius = 100: dr <= d/2)"),
     "height": (float, None, "grain sizes: height kept as the deposit (default: enough)",
                "length"),
     "nz": (int, None, "cell rows of the deposit (default: 2 per grain size)"),
@@ -99,7 +100,10 @@ def resolve(cfg, base_dir=None):
     """Fill the defaults of a cylinder config that depend on other keys, check every value."""
     c, f, r = cfg["cylinder"], cfg["feed"], cfg["run"]
     lim = LIMITS
-    checks = [("cylinder.radius", 1 <= c["radius"] <= lim["length"],
+    radius_ok = 1 <= c["radius"] <= lim["length"]
+    if c["nr"] is None:  # the default follows the radius: 2 rings per grain size
+        c["nr"] = default_cells(c["radius"]) if radius_ok else 3
+    checks = [("cylinder.radius", radius_ok,
                f"must lie in [1, {lim['length']:g}] grain sizes (a silo of less than a grain "
                "is none)"),
               ("cylinder.spout_radius", 0 < c["spout_radius"] < c["radius"],

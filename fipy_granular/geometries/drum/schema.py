@@ -34,8 +34,8 @@ DRUM = {
 
 #: the drum's [run]: rotations, and the shared keys of the reference stepping
 RUN = {"rotations": (float, 5.0, "rotations of the drum to run (from t = 0), in (0, 1e5]"),
-       **run_keys("duration", "frames", "vtk", "pictures", "checkpoint_seconds", "cfl",
-                  "gamma_dt",
+       **run_keys("duration", "frames", "vtk", "coordinates", "pictures",
+                  "checkpoint_seconds", "cfl", "gamma_dt",
                   duration=(float, None, "1/gamma: simulated time to run (overrides "
                                          "rotations)", "time"),
                   cfl=(float, 0.2, "convection CFL number v dt/ds, in (0, 0.5]"),

@@ -4,7 +4,7 @@ import numpy as np
 
 from ...config.flow import cell_state_names
 from ...numerics.state import column_state_spec
-from ..base import Geometry, flow_lines, fmt, in_units, mass_balance_line
+from ..base import Geometry, coordinate_scale, flow_lines, fmt, in_units, mass_balance_line
 from . import schema
 
 __all__ = ["GEOMETRY", "SiloGeometry"]
@@ -53,9 +53,10 @@ class SiloGeometry(Geometry):
 
     # ---------------------------------------------------------------- a run
     def frame_writers(self, out, frames, cfg):
-        """The silo honours ``run.output`` ("vtk" or "xdmf"), ``run.precision``, ``run.fields``."""
+        """The silo honours ``run.output`` ("vtk" or "xdmf"), ``run.precision``, ``run.fields``
+        and ``run.coordinates`` (:func:`~fipy_granular.geometries.base.coordinate_scale`)."""
         from .output import frame_writers
-        return frame_writers(out, frames, cfg["run"])
+        return frame_writers(out, frames, cfg["run"], coordinate_scale(cfg))
 
     def frame_value(self, model):
         """The mean surface height (its slope over the last quarter is the rise rate)."""

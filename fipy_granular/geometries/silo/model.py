@@ -53,7 +53,7 @@ from ...numerics.flow_state import hysteresis_stops, percolation_relax, percolat
 from ...numerics.kernel import (downhill_angle, exact_exchange, exact_exchange_flow,
                                 exchange_rates, exchange_rates_flow, face_directions,
                                 update_surface, update_surface_flow)
-from ...numerics.state import SurfaceOnDeposit, start_surface
+from ...numerics.state import SurfaceOnDeposit, default_cells, start_surface
 from ...numerics.stepping import (BROKEN, FULL, OK, PAUSED, THETA_MAX, check_reference,
                                   check_stepping, end_step, fast_dt, flow_fast_dt,
                                   flow_stable_dt, land_on, pour_speed, stable_dt)
@@ -230,10 +230,13 @@ class Silo(SurfaceOnDeposit):
     mixture : Mixture
     length : float
         Width L; grains are poured at x = L and roll towards the wall x = 0.
-    nx : int
-        Cells along the slope (surface mesh and deposit columns).
+    nx : int, optional
+        Cells along the slope (surface mesh and deposit columns); default 2 per
+        grain size, ``ceil(2 L / d)``
+        (:func:`~fipy_granular.numerics.state.default_cells`, the configs' rule;
+        README, "Grid").
     height : float
-        Height H of the cross-section kept as the deposit.
+        Height H of the cross-section kept as the deposit (required).
     ny : int
         Cell rows of the deposit mesh.
     feed : (float, float) or schedule
@@ -288,7 +291,8 @@ class Silo(SurfaceOnDeposit):
         per-cell state is ``silo.P1`` and ``silo.flowing``.
     """
 
-    def __init__(self, mixture, length, nx, height, ny, feed=(0.5, 0.5), initial="empty",
+    def __init__(self, mixture, length, nx=None, height=None, ny=None, feed=(0.5, 0.5),
+                 initial="empty",
                  heap_angle=None, surface_layer=None, small_angle=False, floor=None,
                  backend="numba", cfl=0.2, gamma_dt=0.1, dt_max=None, stepping="fast",
                  fast_cfl=1.0, fast_uphill=0.8, flow=None, law=None, exchange_depth=None,
@@ -298,7 +302,8 @@ class Silo(SurfaceOnDeposit):
         self.mixture = mixture
         self.length = check_positive("length", length)
         self.height = check_positive("height", height)
-        self.nx = check_count("nx", nx, 3)
+        self.nx = check_count("nx", default_cells(self.length, mixture.grain_size)
+                              if nx is None else nx, 3)
         self.ny = check_count("ny", ny, 1)
         self.schedule = as_schedule(feed)
         J1, J2 = self.feed = tuple(float(j) for j in self.schedule.mean())

@@ -204,14 +204,14 @@ class DepositXDMF:
 
     ``precision`` and ``fields`` as :func:`silo_datasets`; default float32 and
     ``"lab"`` (``phi1, fill, t_laid``): the series is for viewing, the
-    checkpoint holds the exact state.  ``frames`` as
-    :class:`~fipy_granular.io.xdmf.XDMFSeries`.
+    checkpoint holds the exact state.  ``frames`` and ``scale`` (the factor of the
+    points' coordinates) as :class:`~fipy_granular.io.xdmf.XDMFSeries`.
     """
 
-    def __init__(self, directory, frames=None, precision="float32", fields="lab"):
+    def __init__(self, directory, frames=None, precision="float32", fields="lab", scale=1.0):
         from ...io.xdmf import XDMFSeries
         self.precision, self.fields = check_fields(precision, fields)
-        self.series = XDMFSeries(directory, stem="deposit", frames=frames)
+        self.series = XDMFSeries(directory, stem="deposit", frames=frames, scale=scale)
         self._mesh = None
 
     def write(self, silo):
@@ -226,20 +226,23 @@ class DepositXDMF:
         return self.series.write(silo.t, points, cells, arrays)
 
 
-def frame_writers(out, frames, run):
+def frame_writers(out, frames, run, scale=1.0):
     """Handlers ``fn(silo)`` that write one frame into ``out`` (``frames``: already written).
 
     ``run`` is a config's ``[run]``: ``output`` "vtk" (a ``.pvd`` series of
     ``.vti``/``.vtp``) or "xdmf" (the deposit as one XDMF + HDF5 series, the
-    surface line in VTK), ``precision`` and ``fields``.
+    surface line in VTK), ``precision`` and ``fields``; ``scale`` multiplies the
+    points' coordinates of both series (``run.coordinates = "physical"``: the grain
+    size in metres; :func:`~fipy_granular.geometries.base.coordinate_scale`).
     """
     from ...io.vtk import VTKSeries
     fields = None if run.get("fields", "all") == "all" else run["fields"]
     precision = run.get("precision", "float64")
     if run.get("output", "vtk") == "xdmf":
-        deposit = DepositXDMF(out, frames=frames, precision=precision, fields=fields)
-        line = VTKSeries(out, frames=frames)
+        deposit = DepositXDMF(out, frames=frames, precision=precision, fields=fields,
+                              scale=scale)
+        line = VTKSeries(out, frames=frames, scale=scale)
         return [deposit.write,
                 lambda m: line.write_datasets(m.t, {"surface": surface_dataset(m)})]
-    series = VTKSeries(out, frames=frames)
+    series = VTKSeries(out, frames=frames, scale=scale)
     return [lambda m: series.write_datasets(m.t, silo_datasets(m, precision, fields))]

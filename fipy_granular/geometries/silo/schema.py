@@ -20,7 +20,7 @@ from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.flow import FLOW, cell_state_names, check_flow, flow_from_config
 from ...config.run import RUN, check_run
 from ...errors import ConfigError, ParameterError, quote
-from ...numerics.state import area_to_heap, heap_line
+from ...numerics.state import area_to_heap, default_cells, heap_line
 from ...numerics.stepping import estimate_dt_slab, nominal_cos2
 from ...physics.mixture import check_angle
 from .output import frame_bytes, frame_defaults
@@ -32,8 +32,9 @@ __all__ = ["SCHEMA", "resolve", "plan", "estimate", "build", "feed_schedule", "p
 SILO = {
     "length": (float, 100.0, f"grain sizes: width L (1 to {LIMITS['length']:g}), grains "
                              "poured at x = L", "length"),
-    "nx": (int, 200, f"cells along the slope, 3 to {LIMITS['cells_1d']:g} (and the deposit "
-                     "must fit in memory)"),
+    "nx": (int, None, f"cells along the slope, 3 to {LIMITS['cells_1d']:g} (and the deposit "
+                      "must fit in memory); default 2 per grain size, ceil(2 L) (200 for "
+                      "L = 100; the convergence table in README, 'Grid')"),
     "height": (float, None, "grain sizes: height kept as the deposit (default: enough)",
                "length"),
     "ny": (int, None, "cell rows of the deposit (default: 2 per grain size), "
@@ -291,7 +292,7 @@ def _check_steps(cfg, area):
     else:
         blame.append(("run.rise", total / steps(rise=min(r["rise"], defaults["rise"]))))
     blame.append(("feed.J1" if f["J1"] >= f["J2"] else "feed.J2", total / steps(J=1.0)))
-    blame.append(("silo.nx", total / steps(nx=min(nx, max(3, int(2 * L))))))
+    blame.append(("silo.nx", total / steps(nx=min(nx, default_cells(L)))))
     blame.append(("run.cfl", total / steps(cfl=max(r["cfl"], defaults["cfl"]))))
     blame.append(("run.gamma_dt", total / steps(gamma_dt=max(r["gamma_dt"],
                                                               defaults["gamma_dt"]))))
@@ -325,7 +326,10 @@ def resolve(cfg, base_dir=None):
     """Fill the defaults of a silo config that depend on other keys, check every value and size."""
     s, f, r = cfg["silo"], cfg["feed"], cfg["run"]
     lim = LIMITS
-    checks = [("silo.length", 1 <= s["length"] <= lim["length"],
+    length_ok = 1 <= s["length"] <= lim["length"]
+    if s["nx"] is None:  # the default follows the width: 2 cells per grain size
+        s["nx"] = default_cells(s["length"]) if length_ok else 3
+    checks = [("silo.length", length_ok,
                f"must lie in [1, {lim['length']:g}] grain sizes (a silo of less than a grain "
                "is none)"),
               ("silo.nx", 3 <= s["nx"] <= lim["cells_1d"],
