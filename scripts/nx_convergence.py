@@ -10,11 +10,14 @@ deposit in 5 d x 5 d blocks (:func:`blocks`):
     python scripts/nx_convergence.py [L:rise:nx,nx,... ...]
     python scripts/nx_convergence.py --cylinder r_w:rise:nr,nr,...
 
-Default: ``100:50:25,50,100,200,400 375:40:125,200,250,375,750,1500``.
+Default: ``100:50:25,50,100,200,400 375:40:125,200,250,375,750,1500``; the README's
+table adds ``100:50:200,400,800,1600`` and ``375:40:3000`` (13 minutes on a busy machine)
+and the cylinder's ``--cylinder 100:30:50,100,200,400``.
 """
 
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -113,7 +116,9 @@ def main(argv):
     if argv and argv[0] == "--cylinder":
         return main_cylinder(argv[1:])
     cases = argv or CASES
-    one(20.0, 20.0, 40)  # compile first: the wall times are the stepping's
+    with warnings.catch_warnings():  # compile first: the wall times are the stepping's
+        warnings.simplefilter("ignore", RuntimeWarning)  # (a fill too small for layers)
+        one(20.0, 20.0, 40)
     print("| L / d | nx | dx / d | wavelength / d at L/2 | at 0.2-0.8 L (sem) | vs finest | pairs | swing | phi_1 vs finest "
           "| front width / d | mean R / d | wall s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
