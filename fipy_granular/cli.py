@@ -103,6 +103,9 @@ def _cmd_run(args):
     from .config.api import load
     from .run.job import run_job
     from .run.report import dry_run
+    if args.overwrite and args.resume:
+        raise _BadInput(f"--overwrite and --resume {args.resume}: contradictory (--overwrite "
+                        "replaces an earlier run, --resume continues it); give one of them")
     cfg = load(args.config) if args.config else None
     if args.dry_run:
         if args.resume:
@@ -148,6 +151,8 @@ def _cmd_run(args):
                   f"({result['wall_time_s']:.1f} s computing); mass residual "
                   f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
                   f"{_kind_text(output, result)}; output in {output}")
+            for note in result.get("notes", []):
+                print(f"note: {note}")
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
@@ -161,6 +166,9 @@ def _cmd_geometry(args, command):
         cfg, out, again = command.config_of(args)
     except ValueError as exc:
         raise _BadInput(str(exc)) from None
+    if args.resume and getattr(args, "overwrite", False):
+        raise _BadInput("--overwrite and --resume: contradictory (--overwrite replaces an "
+                        "earlier run, --resume continues it); give one of them")
     try:
         result = run_job(cfg, output=out, resume=args.resume, quiet=args.quiet,
                          overwrite=getattr(args, "overwrite", False))
@@ -178,6 +186,8 @@ def _cmd_geometry(args, command):
               f"({result['wall_time_s']:.1f} s computing); mass residual "
               f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
               f"{_kind_text(out, result)}; output in {out}")
+        for note in result.get("notes", []):
+            print(f"note: {note}")
     return 0
 
 

@@ -17,9 +17,6 @@ from fipy_granular import Mixture, ParameterError, presets
 from fipy_granular import config as cfgmod
 from fipy_granular.config import base as cfgbase
 from fipy_granular.errors import ConfigError, SimulationError
-from fipy_granular.geometries.cylinder import schema as cylinder_schema
-from fipy_granular.geometries.drum import schema as drum_schema
-from fipy_granular.geometries.silo import schema as silo_schema
 from fipy_granular.run.sweep import MAX_CASES, expand_cases, load_sweep, run_case
 
 TINY = {"silo": {"length": 10.0, "nx": 20}, "run": {"rise": 2.0, "frames": 2, "vtk": False,
@@ -141,9 +138,8 @@ def test_estimate_of_a_resolved_config():
 
 @pytest.fixture
 def two_gb(monkeypatch):
-    # where each geometry's schema looks it up
-    for schema in (silo_schema, cylinder_schema, drum_schema):
-        monkeypatch.setattr(schema, "available_memory", lambda: 2e9)
+    # where every geometry's schema looks it up (config.base.check_memory, their one check)
+    monkeypatch.setattr(cfgbase, "available_memory", lambda: 2e9)
 
 
 @pytest.mark.parametrize("raw,key", [

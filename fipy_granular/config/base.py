@@ -4,8 +4,9 @@ What every config section and every geometry's schema uses: :data:`LIMITS`
 (the caps checked before anything is allocated), :func:`check_type` (a
 value of a key against its type), :func:`check_all` (a list of checks, one
 line naming the first key that fails), :func:`name` and :func:`suggest` (keys
-in messages), :func:`available_memory`, :func:`column_sizes` (the bytes of a
-column deposit's arrays, frames and checkpoints).  A schema is ``section ->
+in messages), :func:`available_memory`, :func:`check_memory` (the one memory check
+of the configs and the models), :func:`column_sizes` (the bytes of a column
+deposit's arrays, frames and checkpoints).  A schema is ``section ->
 key -> (type, default, help[, unit kind])``; the optional fourth entry is the
 kind of a dimensional key (:mod:`.units`: ``"length"``, ``"time"``...).
 """
@@ -16,10 +17,10 @@ import os
 import re
 from pathlib import Path
 
-from ..errors import ConfigError, quote
+from ..errors import ConfigError, ParameterError, quote
 
 __all__ = ["LIMITS", "check_type", "check_all", "name", "suggest",
-           "available_memory", "column_sizes", "gb", "size"]
+           "available_memory", "check_memory", "column_sizes", "gb", "size"]
 
 
 #: Caps of the config (checked by the resolvers before anything is allocated).
@@ -124,6 +125,22 @@ def available_memory():
     except (OSError, ValueError):
         pass
     return min(found) if found else None
+
+
+def check_memory(need, key, value, what, lower=False, error=ParameterError):
+    """Refuse arrays of ``need`` bytes that do not fit in :func:`available_memory`.
+
+    The one check of a config's resolver (``error=ConfigError``, ``key`` dotted) and of
+    a model's constructor (a ParameterError naming its argument): one line naming
+    ``key = value``, ``what`` is being allocated ("200 x 400 deposit cells"), the bytes
+    needed (``lower``: at least) and those available.  Nothing is refused when the
+    available memory cannot be read.
+    """
+    avail = available_memory()
+    if avail is None or need <= avail:
+        return
+    raise error(f"{key} = {quote(value)}: {what} need {'at least' if lower else 'about'} "
+                f"{gb(need)} of memory, this machine has {gb(avail)} available")
 
 
 def column_sizes(nx, ny, frames, vtk):

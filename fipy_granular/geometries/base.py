@@ -161,6 +161,13 @@ class Geometry:
         from ..config.flow import flow_notes
         return flow_notes(cfg)
 
+    def result_notes(self, cfg, model, result, start):
+        """One-line notes on a finished run whose result falls short of what its config asked
+        (``start``: :meth:`start_value` at t = 0): recorded in metrics.json's ``notes`` and
+        printed after the closing line, so that such a run does not pass as a plain success.
+        None by default."""
+        return []
+
     def regime(self, metrics, cfg):
         """The regime a sweep's summary names for a finished case ("n/a": none defined)."""
         return "failed" if metrics is None else "n/a"

@@ -278,7 +278,7 @@ def flow_fast_dt_rings(h, R1, R2, dr, v, gamma, cfl, cfl_uphill, face_area, area
     return ring_fast_limit(dr, floor_speed, gamma, cfl, cfl_uphill, 0.0, speed)
 
 
-def estimate_dt_rings_flow(spout_radius, dr, q_spout, run, cos2, shear):
+def estimate_dt_rings_flow(spout_radius, dr, q_spout, run, cos2, shear, fastest=0.0):
     """:func:`estimate_dt_rings` of the thick law (grain units, v = gamma = 1).
 
     ``q_spout = Q / (2 pi r_s)`` is the flux per unit length of the spout's rim (the thin
@@ -293,7 +293,7 @@ def estimate_dt_rings_flow(spout_radius, dr, q_spout, run, cos2, shear):
         outflow = 2.0 * (rs + dr) / (dr * (2.0 * rs + dr))
         return MEAN_STEP * ring_fast_limit(dr, u, 1.0, run["fast_cfl"], run["fast_uphill"],
                                            outflow, R * cos2)
-    return reference_limit(dr, u, 1.0, run["cfl"], run["gamma_dt"], 0.0, R)
+    return reference_limit(dr, u, 1.0, run["cfl"], run["gamma_dt"], fastest, R)
 
 
 @njit(cache=True)
@@ -365,14 +365,18 @@ def nominal_cos2(theta11, theta22, small_angle):
     return math.cos(math.radians(0.5 * (theta11 + theta22))) ** 2
 
 
-def estimate_dt_slab(dx, J, run, cos2, shear=None):
+def estimate_dt_slab(dx, J, run, cos2, shear=None, fastest=0.0):
     """The mean step of a 2-D fill (grain units, v = gamma = 1) with the rolling layer ``R = J``.
 
     ``run`` holds ``stepping``, ``cfl``, ``gamma_dt``, ``fast_cfl`` and
     ``fast_uphill`` (a config's ``[run]``); the fast step is
     :data:`MEAN_STEP` of :func:`slab_fast_limit` at one outflow face.  With
     ``shear`` (the thick law's shear rate, units of gamma) the pour point's
-    layer is ``sqrt(2 J / shear)`` and its wave speed :func:`pour_speed`.
+    layer is ``sqrt(2 J / shear)`` and its wave speed :func:`pour_speed`.  ``fastest``
+    (also of :func:`estimate_dt_rings` and :func:`estimate_dt_rings_flow`): the largest
+    diagonal rate of the reference step, :func:`reference_limit`'s; 0 (rates below gamma)
+    for the paper's law, the stopping rate added with a stopping angle (the configs'
+    ``nominal_fastest``).
     """
     if shear is not None:
         R = math.sqrt(2.0 * J / shear)
@@ -380,14 +384,14 @@ def estimate_dt_slab(dx, J, run, cos2, shear=None):
         if run["stepping"] == "fast":
             return MEAN_STEP * slab_fast_limit(dx, u, 1.0, run["fast_cfl"], run["fast_uphill"],
                                                1, R * cos2)
-        return reference_limit(dx, u, 1.0, run["cfl"], run["gamma_dt"], 0.0, R)
+        return reference_limit(dx, u, 1.0, run["cfl"], run["gamma_dt"], fastest, R)
     if run["stepping"] == "fast":
         return MEAN_STEP * slab_fast_limit(dx, 1.0, 1.0, run["fast_cfl"], run["fast_uphill"],
                                            1, J * cos2)
-    return reference_limit(dx, 1.0, 1.0, run["cfl"], run["gamma_dt"], 0.0, J)
+    return reference_limit(dx, 1.0, 1.0, run["cfl"], run["gamma_dt"], fastest, J)
 
 
-def estimate_dt_rings(spout_radius, dr, R_spout, run, cos2):
+def estimate_dt_rings(spout_radius, dr, R_spout, run, cos2, fastest=0.0):
     """The mean step of a cylindrical fill (grain units) with ``R_spout`` at the spout ring.
 
     The fast step is :data:`MEAN_STEP` of :func:`ring_fast_limit` with the
@@ -398,7 +402,7 @@ def estimate_dt_rings(spout_radius, dr, R_spout, run, cos2):
         outflow = 2.0 * (rs + dr) / (dr * (2.0 * rs + dr))  # face area over ring area
         return MEAN_STEP * ring_fast_limit(dr, 1.0, 1.0, run["fast_cfl"], run["fast_uphill"],
                                            outflow, R_spout * cos2)
-    return reference_limit(dr, 1.0, 1.0, run["cfl"], run["gamma_dt"], 0.0, R_spout)
+    return reference_limit(dr, 1.0, 1.0, run["cfl"], run["gamma_dt"], fastest, R_spout)
 
 
 def estimate_dt_drum(ds, omega, half_chord, n_phi, run):

@@ -101,7 +101,7 @@ class FlowLaw:
     shear_rate : float, optional
         The thick law's velocity gradient (model units, 1/time); default
         :data:`SHEAR_RATE` times the mixture's gamma (filled by the model).
-        Not used by the thin law.
+        Not used by the thin law, which refuses it (a one-line ParameterError).
     stop_angle : float, optional
         Degrees; below it the rolling layer comes to rest at the rate
         ``gamma (stop_angle - theta) R``.  ``None``: no stopping.
@@ -137,6 +137,10 @@ class FlowLaw:
         self.exchange_depth = exchange_depth
         self.shear_rate = None if shear_rate is None else check_positive("shear_rate",
                                                                          shear_rate)
+        if shear_rate is not None and law == "thin":  # the thin law moves every grain at v
+            raise ParameterError(f"shear_rate = {quote(shear_rate)}: law = 'thin' does not use "
+                                 "it (every rolling grain moves at v); give law = 'thick' or "
+                                 "leave shear_rate out")
         if stop_angle is not None:  # the mixture's check: degrees, not radians
             stop_angle = check_angle("stop_angle", stop_angle)
         self.stop_angle = stop_angle
@@ -207,8 +211,10 @@ class FlowLaw:
     def with_shear(self, gamma):
         """A copy with the default shear rate filled (``SHEAR_RATE gamma``)."""
         shear = SHEAR_RATE * gamma if self.shear_rate is None else self.shear_rate
-        return FlowLaw(self.law, self.exchange_depth, shear, self.stop_angle,
-                       self.percolation_speed, self.start_angle)
+        law = FlowLaw(self.law, self.exchange_depth, shear if self.thick else None,
+                      self.stop_angle, self.percolation_speed, self.start_angle)
+        law.shear_rate = shear  # the thin law's too: a number the kernels take, and ignore
+        return law
 
     def steady_thickness(self, flux, v):
         """The rolling thickness that carries ``flux`` (volume per time and width).

@@ -30,9 +30,10 @@ import tempfile
 from pathlib import Path
 
 from ..config.api import config_hash, estimate, resolve, to_toml
+from ..config.flow import shear_blame
 from ..config.physical import physical_metrics, physical_values
 from ..config.units import record_of
-from ..errors import ConfigError, SimulationError, WriteError
+from ..errors import ConfigError, ParameterError, SimulationError, WriteError
 from ..geometries import geometry_of
 from ..io.atomic import atomic_write_text, file_mode
 from ..io.names import describe_oserror
@@ -79,13 +80,17 @@ def _check_time(cfg):
     if seconds <= MAX_SECONDS:
         return
     r = cfg["run"]
+    leads, clause = shear_blame(cfg, steps, MAX_SECONDS / (cells * NOMINAL_COST),
+                                lambda alt: geo.estimate(alt)["steps"])
     key = next((k for k in ("duration", "rise", "rotations", "fraction")
                 if r.get(k) is not None), "duration")
-    raise ConfigError(f"run.{key} = {r.get(key)!r}: the run would take about {steps:.3g} steps "
+    key, value = ("flow.shear_rate", cfg["flow"]["shear_rate"]) if leads else \
+        (f"run.{key}", r.get(key))
+    raise ConfigError(f"{key} = {value!r}: the run would take about {steps:.3g} steps "
                       f"of {cells:,} cells, some {seconds:.3g} s ({seconds / 86400:.3g} days) "
                       f"of stepping at {NOMINAL_COST * 1e9:.0f} ns per cell and step, more "
                       "than a week; shorten it or coarsen the grid (`--dry-run` measures the "
-                      "cost here), or give --force to run it anyway")
+                      f"cost here), or give --force to run it anyway{clause}")
 
 
 def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet=False,
@@ -112,11 +117,16 @@ def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet
     ------
     ConfigError, CheckpointError, OutputError
         Bad input, found before anything is written.
+    ParameterError
+        ``overwrite`` and ``resume`` both given (contradictory).
     Interrupted
         SIGINT or SIGTERM: a checkpoint was written, ``resume`` continues.
     SimulationError, WriteError
         The run broke, or a write failed; the last good files are kept.
     """
+    if overwrite and resume:
+        raise ParameterError("overwrite = True and resume = True: contradictory (overwrite "
+                             "replaces an earlier run, resume continues it); give one of them")
     if cfg is not None or not resume:
         cfg = resolve(cfg)
     return run_resolved(cfg, output, overwrite, resume, quiet, stream, force)
@@ -214,6 +224,11 @@ def _run(cfg, model, plan, out, frames, frame_values, elapsed0, h_start, quiet, 
             progress.close()
         # results first, then the mark of completion; the signals still stop it, between files
         result = kind.metrics(model, frame_values, config_hash(cfg))
+        notes = kind.result_notes(cfg, model, result, h_start)
+        if notes:  # a result short of what was asked: said, not passed as a plain success
+            result["notes"] = notes
+            result.setdefault("units", {})["notes"] = ("one-line notes on a result that falls "
+                                                       "short of what the config asked")
         result["elapsed_s"] = elapsed0 + progress.elapsed
         result.setdefault("units", {})["elapsed_s"] = ("s: wall time of the job up to metrics.json "
                                                        "(the closing line's adds the pictures)")

@@ -108,6 +108,7 @@ def summarise(directory):
     elif metrics is not None:
         try:
             lines += kind.metric_lines(metrics)
+            lines += [f"  note: {n}" for n in metrics.get("notes", []) if isinstance(n, str)]
             lines.append(f"  {metrics['steps']} steps; {fmt(metrics['wall_time_s'])} s computing"
                          + (f", {fmt(metrics['elapsed_s'])} s in all"
                             if metrics.get("elapsed_s") is not None else ""))

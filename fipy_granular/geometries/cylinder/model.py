@@ -65,6 +65,7 @@ import time
 import numpy as np
 
 from ..._jit import njit
+from ...config.base import check_memory, column_sizes
 from ...errors import ParameterError, check_count, check_finite, check_positive, quote
 from ...numerics import rings as ck
 from ...numerics import rings_flow as rf
@@ -339,6 +340,9 @@ class CylindricalSilo(SurfaceOnDeposit):
         self.height = check_positive("height", height)
         self.nr = check_count("nr", nr, 3)
         self.nz = check_count("nz", nz, 1)
+        check_memory(column_sizes(self.nr, self.nz, 0, False)["memory_bytes"],  # the config's
+                     *(("nr", nr) if self.nr > self.nz else ("nz", nz)),
+                     f"{self.nr} x {self.nz} deposit cells")
         if feed is None:
             q = math.pi * self.spout_radius * mixture.v * d
             feed = (q, q)

@@ -10,9 +10,10 @@ import math
 
 import numpy as np
 
-from ...config.base import LIMITS, available_memory, column_sizes, gb
+from ...config.base import LIMITS, check_memory, column_sizes
 from ...config.floors import floor_points, geometry_floor, geometry_source
-from ...config.flow import FLOW, cell_state_names, check_flow, flow_from_config
+from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
+                            nominal_fastest, shear_blame)
 from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.run import RUN, check_run
 from ...errors import ConfigError, ParameterError, quote
@@ -86,8 +87,9 @@ def estimate(cfg):
     m = cfg["mixture"]
     cos2 = nominal_cos2(m["theta11"], m["theta22"], c["small_angle"])
     shear = _shear(cfg)
-    dt = (estimate_dt_rings(c["spout_radius"], dr, R_s, r, cos2) if shear is None else
-          estimate_dt_rings_flow(c["spout_radius"], dr, R_s, r, cos2, shear))
+    fastest = nominal_fastest(cfg)
+    dt = (estimate_dt_rings(c["spout_radius"], dr, R_s, r, cos2, fastest) if shear is None
+          else estimate_dt_rings_flow(c["spout_radius"], dr, R_s, r, cos2, shear, fastest))
     out["steps"] = int(math.ceil(p["duration"] / dt))
     if r["vtk"] and r.get("view3d", True):  # silo3d.vtu, uncompressed: an upper bound
         out["view3d_bytes"] = view3d_bytes(c["nr"], c["nz"])
@@ -143,16 +145,17 @@ def resolve(cfg, base_dir=None):
     if c["nz"] is None:
         c["nz"] = int(math.ceil(2 * c["height"]))
     est = estimate(cfg)
-    avail = available_memory()
-    if avail is not None and est["memory_bytes"] > avail:
-        key = "cylinder.nr" if c["nr"] > c["nz"] else "cylinder.nz"
-        raise ConfigError(f"{key} = {quote(c[key[9:]])}: {c['nr']} x {c['nz']} deposit cells "
-                          f"need about {gb(est['memory_bytes'])} of memory, this machine has "
-                          f"{gb(avail)} available")
+    key = "cylinder.nr" if c["nr"] > c["nz"] else "cylinder.nz"
+    check_memory(est["memory_bytes"], key, c[key[9:]], f"{c['nr']} x {c['nz']} deposit cells",
+                 error=ConfigError)
     if est["steps"] > lim["steps"]:
-        key = "run.duration" if r["duration"] is not None else "run.rise"
-        raise ConfigError(f"{key} = {quote(r[key[4:]])}: about {est['steps']:.3g} time steps, "
-                          f"more than {lim['steps']:g}")
+        leads, clause = shear_blame(cfg, est["steps"], lim["steps"],
+                                    lambda alt: estimate(alt)["steps"])
+        key = ("flow.shear_rate" if leads else
+               "run.duration" if r["duration"] is not None else "run.rise")
+        section, field = key.split(".")
+        raise ConfigError(f"{key} = {quote(cfg[section][field])}: about {est['steps']:.3g} "
+                          f"time steps, more than {lim['steps']:g}{clause}")
     if r.get("view3d") is True:  # the default stays out of the resolved config: its hash,
         del r["view3d"]           # so the resume of a run made before the key, is unchanged
 

@@ -40,6 +40,7 @@ import time
 
 import numpy as np
 
+from ...config.base import check_memory
 from ...errors import (ParameterError, SimulationError, check_count, check_finite,
                        check_positive, quote)
 from ...numerics.stepping import BROKEN, THETA_MAX, check_reference, drum_floor_speed
@@ -50,6 +51,7 @@ from .bounds import (THICK_FLOW, THIN_FLOW, check_flow_depth, check_thick_flow,
 from .checkpoint import DrumCheckpoint
 from .kernels import arc_inside, drum_advance
 from .kernels_flow import drum_advance_flow
+from .sizes import bed_sizes
 
 __all__ = ["Drum", "chord_offset", "check_thin_flow", "check_thick_flow", "check_flow_depth",
            "THIN_FLOW", "THICK_FLOW"]
@@ -152,6 +154,10 @@ class Drum(DrumCheckpoint):
         drho = R / self.n_rho
         self.n_phi = check_count("n_phi", max(8, int(round(_TWO_PI * R / drho)))
                                   if n_phi is None else n_phi, 8)
+        check_memory(bed_sizes(self.n, self.n_rho, self.n_phi,  # the config's check
+                               len(self.flow.cell_states))["memory_bytes"],
+                     *(("n", n) if n is not None else ("radius", radius)),
+                     f"{self.n_rho} x {self.n_phi} bed cells")
         self.drho = drho
         self.dphi = _TWO_PI / self.n_phi
         self.rho_edges = np.arange(self.n_rho + 1) * drho

@@ -9,13 +9,15 @@ paper's thin flow and the hash it always had.
 
 import math
 
-from ...config.base import LIMITS, available_memory, gb
-from ...config.flow import FLOW, cell_state_names, check_flow, flow_from_config
+from ...config.base import LIMITS, check_memory
+from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
+                            shear_blame)
 from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.run import check_run, run_keys
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.stepping import estimate_dt_drum, estimate_dt_drum_flow
 from ...physics.flow import FlowLaw
+from .sizes import bed_sizes
 
 __all__ = ["SCHEMA", "OPTIONAL", "resolve", "estimate", "build", "duration", "sizes"]
 
@@ -60,13 +62,8 @@ def sizes(cfg):
     n = d["n"] if d["n"] is not None else 2 * int(math.ceil(d["radius"]))
     n_rho = max(n // 2, 1)
     n_phi = int(math.ceil(2 * math.pi * d["radius"] / (2 * d["radius"] / n)))
-    cells = n_rho * n_phi
-    frame = 4 * 8 * cells + 8 * 8 * n + 4096
-    checkpoint = 2 * 8 * cells + (6 + len(cell_state_names(cfg))) * 8 * n + 4096
-    memory = 12 * 8 * cells + 40 * 8 * n + frame + checkpoint
-    return dict(n=n, n_rho=n_rho, n_phi=n_phi, cells=cells, memory_bytes=memory,
-                frame_bytes=frame, checkpoint_bytes=checkpoint, frames=r["frames"],
-                disk_bytes=2 * checkpoint + ((r["frames"] + 1) * frame if r["vtk"] else 0))
+    return bed_sizes(n, n_rho, n_phi, len(cell_state_names(cfg)), r["frames"], r["vtk"])
+
 
 
 def duration(cfg):
@@ -122,16 +119,18 @@ def resolve(cfg, base_dir=None):
                           "angles below 79 degrees (its slides start 10 degrees above the "
                           "largest)")
     est = estimate(cfg)
-    avail = available_memory()
-    if avail is not None and est["memory_bytes"] > avail:
-        key = "drum.n" if d["n"] is not None else "drum.radius"
-        raise ConfigError(f"{key} = {quote(d[key[5:]])}: {est['n_rho']} x {est['n_phi']} bed "
-                          f"cells need about {gb(est['memory_bytes'])} of memory, this machine "
-                          f"has {gb(avail)} available")
+    key = "drum.n" if d["n"] is not None else "drum.radius"
+    check_memory(est["memory_bytes"], key, d[key[5:]], f"{est['n_rho']} x {est['n_phi']} bed "
+                 "cells", error=ConfigError)
     if est["steps"] > LIMITS["steps"]:
-        key = "run.duration" if r["duration"] is not None else "run.rotations"
-        raise ConfigError(f"{key} = {quote(r[key[4:]])}: about {est['steps']:.3g} time steps, "
-                          f"more than {LIMITS['steps']:g}; fewer rotations or a coarser drum.n")
+        leads, clause = shear_blame(cfg, est["steps"], LIMITS["steps"],
+                                    lambda alt: estimate(alt)["steps"])
+        key = ("flow.shear_rate" if leads else
+               "run.duration" if r["duration"] is not None else "run.rotations")
+        section, field = key.split(".")
+        raise ConfigError(f"{key} = {quote(cfg[section][field])}: about {est['steps']:.3g} "
+                          f"time steps, more than {LIMITS['steps']:g}; fewer rotations or a "
+                          f"coarser drum.n{clause}")
 
 
 def build(cfg):

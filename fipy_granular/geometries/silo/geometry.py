@@ -10,6 +10,18 @@ from . import schema
 __all__ = ["GEOMETRY", "SiloGeometry"]
 
 
+#: a fill whose mean surface rose less than this fraction of ``run.rise`` gets a note
+#: (:meth:`SiloGeometry.result_notes`); the rise is approximate (README), within 10-20% in
+#: the thin-flow range, so half is far below what was asked
+RISE_SHORT = 0.5
+#: grain sizes of shortfall that pass without a note: the heap the rise is measured over is
+#: the mean repose angle's line, a grain or two off the real heap's (at rise 0.5 d the
+#: default fill ends 0.09 d over it)
+RISE_SLACK = 2.0
+#: grain sizes of deposit at the wall below which the heap never reached it
+WALL_REACHED = 1.0
+
+
 class SiloGeometry(Geometry):
     """The 2-D silo: config section ``[silo]`` (the default geometry)."""
 
@@ -90,6 +102,34 @@ class SiloGeometry(Geometry):
         note = thin_law_note(peak, "the pour point")  # R = J / v (grain units: v = 1)
         return notes + ([] if note is None else [note])
 
+    def result_notes(self, cfg, model, result, start):
+        """A fill asked to rise ``run.rise`` whose surface rose less than half of it (the
+        mean surface over the heap resting on the wall, as the rise is asked), or whose
+        deposit never reached the wall: most of the feed still rolls (a feed far past the
+        thin-flow picture, a cap without stopping)."""
+        r, L = cfg["run"], cfg["silo"]["length"]
+        if r["duration"] is not None:
+            return []
+        d = model.mixture.grain_size
+        rose = (float(np.mean(model.h)) - start) / d - schema.plan(cfg)["area_to_heap"] / L
+        wall = float(model.h[0] - model.deposit.floor[0]) / d
+        mb = result["mass_balance"].values()
+        rolling, poured = sum(sp["rolling"] for sp in mb), sum(sp["poured"] for sp in mb)
+        short = not (rose >= RISE_SHORT * r["rise"] or r["rise"] - rose <= RISE_SLACK)
+        reached = wall >= min(WALL_REACHED, RISE_SHORT * r["rise"])
+        if not short and reached:
+            return []
+        where = (f"the mean surface ends {rose:.3g} d over the heap resting on the wall"
+                 if rose >= 0 else
+                 f"the mean surface ends {-rose:.3g} d below the heap resting on the wall")
+        said = [f"{where}, less than {RISE_SHORT:g} of the rise asked"] if short else []
+        if not reached:
+            said.append(f"the heap never reached the wall (the deposit there is {wall:.2g} d "
+                        "thick)")
+        return [f"run.rise = {r['rise']:g} d: {'; '.join(said)}; "
+                f"{100 * rolling / max(poured, 1e-300):.3g}% of the poured grains still roll "
+                "at the end"]
+
     # ---------------------------------------------------------------- reports
     def summary_lines(self, cfg):
         s = cfg["silo"]
@@ -104,8 +144,9 @@ class SiloGeometry(Geometry):
             f"  rise rate: {fmt(rise['measured'])} d per 1/gamma (expected "
             f"{fmt(rise['expected'])})",
             f"  segregation front: width {fmt(front['width'])} d at height {fmt(front['y'])} d",
-            f"  layers at x = {fmt(lay['x'])} d: {lay['count']} pairs, wavelength "
-            f"{fmt(lay['wavelength'])} d"]
+            f"  layers at x = {fmt(lay['x'])} d: {lay['count']} pairs, "
+            + (f"wavelength {fmt(lay['wavelength'])} d" if fmt(lay["wavelength"]) != "none"
+               else "no wavelength measured (it needs two layer pairs or more)")]
 
     def done_text(self, result):
         lay = result["layers"]

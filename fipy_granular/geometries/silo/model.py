@@ -47,6 +47,7 @@ import time
 import numpy as np
 
 from ..._jit import njit
+from ...config.base import check_memory, column_sizes
 from ...errors import ParameterError, check_count, check_positive, quote
 from ...numerics.deposit import Deposit, exchange_all, layer_composition
 from ...numerics.flow_state import hysteresis_stops, percolation_relax, percolation_transport
@@ -300,6 +301,9 @@ class Silo(SurfaceOnDeposit):
         self.height = check_positive("height", height)
         self.nx = check_count("nx", nx, 3)
         self.ny = check_count("ny", ny, 1)
+        check_memory(column_sizes(self.nx, self.ny, 0, False)["memory_bytes"],  # the config's
+                     *(("nx", nx) if self.nx / self.length > self.ny / self.height else
+                       ("ny", ny)), f"{self.nx} x {self.ny} deposit cells")
         self.schedule = as_schedule(feed)
         J1, J2 = self.feed = tuple(float(j) for j in self.schedule.mean())
         if not J1 + J2 > 0:

@@ -14,10 +14,11 @@ rule); :func:`build` the :class:`~.model.Silo`.
 
 import math
 
-from ...config.base import LIMITS, available_memory, column_sizes, gb
+from ...config.base import LIMITS, check_memory, column_sizes
 from ...config.floors import floor_points, geometry_floor, geometry_source
 from ...config.mixture import MIXTURE, mixture_from_config
-from ...config.flow import FLOW, cell_state_names, check_flow, flow_from_config
+from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
+                            nominal_fastest, shear_blame)
 from ...config.run import RUN, check_run
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.state import area_to_heap, heap_line
@@ -107,7 +108,7 @@ def _steps(cfg, duration):
     edges = 0 if f.get("kind", "constant") == "constant" else \
         feed_schedule(cfg).edge_count(0.0, duration)
     return duration / estimate_dt_slab(s["length"] / s["nx"], peak_feed(cfg), cfg["run"],
-                                       _cos2(cfg), _shear(cfg)) + edges
+                                       _cos2(cfg), _shear(cfg), nominal_fastest(cfg)) + edges
 
 
 FEED_KEYS = {"constant": ("J1", "J2"), "square": ("J1", "J2", "period", "duty", "low", "phase"),
@@ -259,12 +260,14 @@ def _check_steps(cfg, area):
     L, nx, peak = s["length"], s["nx"], peak_feed(cfg)
     schedule = None if f.get("kind", "constant") == "constant" else feed_schedule(cfg)
 
-    def steps(L=L, nx=nx, J=peak, rise=r["rise"], duration=r["duration"], **run):
+    def steps(L=L, nx=nx, J=peak, rise=r["rise"], duration=r["duration"], shear=_shear(cfg),
+              **run):
         # the peak feed J sets the step; the feed scaled with it, the duration (exactly)
         d = duration if duration is not None else fill_time(cfg, area + rise * L, schedule,
                                                             J / peak)
         edges = 0 if schedule is None else schedule.edge_count(0.0, d)
-        return d / estimate_dt_slab(L / nx, J, {**r, **run}, _cos2(cfg), _shear(cfg)) + edges
+        return d / estimate_dt_slab(L / nx, J, {**r, **run}, _cos2(cfg), shear,
+                                    nominal_fastest(cfg)) + edges
 
     total = steps()
     if total <= LIMITS["steps"]:
@@ -298,27 +301,26 @@ def _check_steps(cfg, area):
     if r["stepping"] == "fast":
         for name in ("fast_cfl", "fast_uphill"):
             blame.append((f"run.{name}", total / steps(**{name: max(r[name], defaults[name])})))
-    key = max(blame, key=lambda kv: kv[1])[0]
+    leads, clause = shear_blame(cfg, total, LIMITS["steps"],
+                                lambda alt: steps(shear=_shear(alt)))
+    key = "flow.shear_rate" if leads else max(blame, key=lambda kv: kv[1])[0]
     section, field = key.split(".")
     raise ConfigError(f"{key} = {quote(cfg[section][field])}: the run would take about "
                       f"{total:.3g} time steps, more than the limit of {LIMITS['steps']:.3g} "
-                      "(lower run.rise or run.duration, or coarsen silo.nx)")
+                      f"(lower {'flow.shear_rate, ' if clause else ''}run.rise or "
+                      f"run.duration, or coarsen silo.nx){clause}")
 
 
 def _check_memory(cfg, ny, ny_key, lower=False):
     """Refuse a deposit that does not fit in the available memory (``lower``: ny a lower bound)."""
     s, r = cfg["silo"], cfg["run"]
     nx = s["nx"]
-    need = column_sizes(nx, ny, r["frames"], r["vtk"])["memory_bytes"]
-    avail = available_memory()
-    if avail is None or need <= avail:
-        return
     height = s["height"] if s["height"] is not None else ny / 2.0
     # the finer direction (cells per grain size) is the one that is too large
     key = "silo.nx" if nx / s["length"] > ny / max(height, 1e-300) else ny_key
     section, field = key.split(".")
-    raise ConfigError(f"{key} = {quote(cfg[section][field])}: {nx} x {ny} deposit cells need "
-                      f"{'at least' if lower else 'about'} {gb(need)} of memory, this machine has {gb(avail)} available")
+    check_memory(column_sizes(nx, ny, r["frames"], r["vtk"])["memory_bytes"], key,
+                 cfg[section][field], f"{nx} x {ny} deposit cells", lower, ConfigError)
 
 
 def resolve(cfg, base_dir=None):
