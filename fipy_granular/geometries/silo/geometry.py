@@ -122,7 +122,7 @@ class SiloGeometry(Geometry):
         where = (f"the mean surface ends {rose:.3g} d over the heap resting on the wall"
                  if rose >= 0 else
                  f"the mean surface ends {-rose:.3g} d below the heap resting on the wall")
-        said = [f"{where}, less than {RISE_SHORT:g} of the rise asked"] if short else []
+        said = [f"{where}, less than {RISE_SHORT:.0%} of the rise asked"] if short else []
         if not reached:
             said.append(f"the heap never reached the wall (the deposit there is {wall:.2g} d "
                         "thick)")
