@@ -441,6 +441,11 @@ def test_a_discharge_of_a_fill_that_changed_or_of_itself_is_one_line(tmp_path, c
     run_job({**small, "mixture": {"preset": "case-b"}}, output=fill_dir, overwrite=True,
             quiet=True)
     capsys.readouterr()
+    # the discharge's directory stands alone (its copy of its fill, fill.npz): info reports
+    # the fill it discharged, not the new one
+    assert main(["info", str(out)]) == 0
+    assert "preset 'stratification'" in capsys.readouterr().out
+    (out / "fill.npz").unlink()  # without its copy (an older discharge's directory)
     assert main(["info", str(out)]) == 2
     assert "that fill has changed" in capsys.readouterr().err
     selfref = tmp_path / "selfref"

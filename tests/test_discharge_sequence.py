@@ -26,10 +26,10 @@ def test_the_fill_then_its_discharge_on_one_clock():
     cfg = resolve(CFG)
     model, plan = build(cfg)
     model.advance(model.t_fill)
-    assert model.phase == 1 and model.t == model.t_fill
+    assert model.phase == 0 and model.t == model.t_fill  # its end is the fill's (its frame)
     poured = [sp["poured"] for sp in model.fill.mass_balance().values()]
-    np.testing.assert_allclose(model.discharge.filled, poured, rtol=1e-12)
     model.advance(plan["until"])
+    np.testing.assert_allclose(model.discharge.filled, poured, rtol=1e-12)
     assert model.t == plan["until"] > model.t_fill
     for sp in model.discharge.mass_balance().values():
         assert abs(sp["relative_residual"]) < 1e-10

@@ -105,12 +105,33 @@ class Geometry:
         """A resolved config like ``cfg`` but small enough to time a few steps of (itself)."""
         return cfg
 
+    def timed_parts(self, cfg, est):
+        """What the dry run times: ``[(label, sample, cells, steps)]``, ``sample()`` giving
+        ``(model, until)`` of a short run whose cost per cell and step is the part's, of
+        ``cells`` cells and about ``steps`` steps.  One part by default: the whole run, on
+        its :meth:`cost_sample` (label "")."""
+        def sample():
+            model, plan = self.build(self.cost_sample(cfg))
+            return model, plan["until"]
+        return [("", sample, self.surface_cells(cfg), est["steps"])]
+
     def dry_run_head(self, cfg, est):
         """The first line of ``--dry-run``: the cells."""
         return (f"cells: {self.surface_cells(cfg)} along the surface, {est['cells']:,} in the "
                 "bed or deposit")
 
     # ---------------------------------------------------------------- a run
+    def start_outputs(self, cfg):
+        """``[(file name, write(path))]`` a run writes beside its ``config.toml`` when it
+        starts (and when it is resumed without them): none."""
+        return []
+
+    def frame_times(self, cfg, until):
+        """The run's frame times, ending at ``until`` (model units): ``run.frames`` equal
+        parts (:func:`~fipy_granular.run.controller.frame_times`)."""
+        from ..run.controller import frame_times
+        return frame_times(until, frames=cfg["run"]["frames"])
+
     def frame_writers(self, out, frames, cfg):
         """Handlers ``fn(model)`` that write one frame into ``out`` (``frames``: already written)."""
         from ..io.vtk import VTKSeries

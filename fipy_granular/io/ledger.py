@@ -35,7 +35,8 @@ __all__ = ["RUN_PATTERNS", "SWEEP_PATTERNS", "claim", "listed", "removable", "un
            "temporaries", "forget"]
 
 #: names of the files a run writes (``fnmatch`` patterns, top level only)
-RUN_PATTERNS = ("config.toml", "checkpoint.npz", "metrics.json", "error.txt", "*.png", "*.gif",
+RUN_PATTERNS = ("config.toml", "checkpoint.npz", "fill.npz", "metrics.json", "error.txt",
+                "*.png", "*.gif",
                 "deposit*.vti", "deposit*.vtp", "deposit*.vtu", "deposit*.vts", "deposit*.pvd",
                 "surface*.vtp", "surface*.pvd", "deposit*.h5", "deposit*.xdmf",
                 "bed*.vts", "bed*.pvd", "silo3d.vtu")

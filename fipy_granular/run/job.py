@@ -39,7 +39,7 @@ from ..io.names import describe_oserror
 from ..io.checkpoint import save_checkpoint
 from ..io.ledger import claim
 from ..io.outdir import OutputDirectory
-from .controller import Controller, frame_times
+from .controller import Controller
 from .progress import Progress
 from .resume import checkpoint_meta, resume_state
 
@@ -148,8 +148,13 @@ def run_resolved(cfg, output="silo-output", overwrite=False, resume=False, quiet
             frame_values = [tuple(m) for m in meta.get("frame_means", [])]
             elapsed0 = float(meta.get("elapsed", 0.0))
             h_start = float(meta.get("h_start", 0.0))
+            for name, write in geometry_of(cfg).start_outputs(cfg):
+                if not (out / name).is_file():
+                    write(out / name)
         else:
             atomic_write_text(out / "config.toml", to_toml(cfg))
+            for name, write in geometry_of(cfg).start_outputs(cfg):
+                write(out / name)
             frames, frame_values, elapsed0 = [], [], 0.0
             h_start = geometry_of(cfg).start_value(model)
             save_checkpoint(out / "checkpoint.npz", model.state(),
@@ -159,7 +164,7 @@ def run_resolved(cfg, output="silo-output", overwrite=False, resume=False, quiet
 
 def _run(cfg, model, plan, out, frames, frame_values, elapsed0, h_start, quiet, stream):
     kind = geometry_of(cfg)
-    times = frame_times(plan["until"], frames=cfg["run"]["frames"])
+    times = kind.frame_times(cfg, plan["until"])
     ctl = Controller(model, times, frames_done=len(frames))
     wall = model.wall_time
     model.advance(model.t, max_steps=0)  # compile (or load) the kernels before timing

@@ -16,7 +16,7 @@ from ..io.names import read_marker
 from ..io.outdir import in_use
 from .resume import checkpoint_bytes
 
-__all__ = ["dry_run", "measure_cost", "summarise"]
+__all__ = ["dry_run", "measure_cost", "time_sample", "summarise"]
 
 
 def dry_run(cfg=None, measure=True):
@@ -35,18 +35,21 @@ def dry_run(cfg=None, measure=True):
              f"steps: about {est['steps']:,.0f} (duration "
              f"{geo.until(cfg) * cfg['mixture']['gamma']:.6g} / gamma)",
              f"memory: about {est['memory_bytes'] / 1e6:,.1f} MB",
-             f"disk: at most {est['frame_bytes'] / 1e6:,.2f} MB per frame x {r['frames'] + 1} "
+             f"disk: at most {est['frame_bytes'] / 1e6:,.2f} MB per frame x {est.get('frames', r['frames']) + 1} "
              f"frames{'' if r['vtk'] else ' (run.vtk = false: none written)'}, checkpoint "
              f"{est['checkpoint_bytes'] / 1e6:,.2f} MB; at most "
              f"{est['disk_bytes'] / 1e6:,.1f} MB in all (uncompressed; the frames are "
              "compressed, often several times smaller)"]
     lines += [f"note: {n}" for n in geo.notes(cfg)]
-    if measure:
-        cost = measure_cost(cfg)
-        total = cost * cells * est["steps"]
+    if measure:  # each part of the run on its own sample, its kernels compiled first
+        parts = [(label, time_sample(*sample()), n, steps)
+                 for label, sample, n, steps in geo.timed_parts(cfg, est)]
+        total = sum(cost * n * steps for _, cost, n, steps in parts)
+        each = "; ".join(f"{label}{': ' if label else ''}{cost * 1e9:.0f} ns per cell and step"
+                         + (f" x {n:,} cells x {steps:,.0f} steps" if len(parts) > 1 else "")
+                         for label, cost, n, steps in parts)
         lines.append(f"expected time: about {total:,.1f} s of stepping, frames and pictures "
-                     f"aside ({cost * 1e9:.0f} ns per cell and "
-                     "step, measured now)")
+                     f"aside ({each}, measured now)")
     return lines
 
 
@@ -59,10 +62,16 @@ def measure_cost(cfg, seconds=0.3):
     """
     geo = geometry_of(cfg)
     model, plan = geo.build(geo.cost_sample(cfg))
+    return time_sample(model, plan["until"], seconds)
+
+
+def time_sample(model, until, seconds=0.3):
+    """Wall seconds per cell and step of ``model`` stepping towards ``until`` for about
+    ``seconds``, its kernels compiled (or loaded) first: the first call is not timed."""
     model.advance(model.t, max_steps=0)  # compile (or load) the kernels before timing
     steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds and model.t < plan["until"]:
-        steps += model.advance(plan["until"], max_steps=200)
+    while time.perf_counter() - start < seconds and model.t < until:
+        steps += model.advance(until, max_steps=200)
     return (time.perf_counter() - start) / max(steps, 1) / model.cells
 
 

@@ -16,7 +16,6 @@ from ..config.api import config_hash, load
 from ..errors import CheckpointError, ConfigError
 from ..geometries import geometry_of
 from ..io.checkpoint import META_MAX_CHARS, load_checkpoint
-from .controller import frame_times
 
 __all__ = ["CHECKPOINT_FORMAT", "checkpoint_meta", "checkpoint_bytes", "check_meta",
            "resume_state"]
@@ -91,7 +90,7 @@ def resume_state(cfg, out):
     geo = geometry_of(stored)
     spec = geo.state_spec(stored)
     state, meta = load_checkpoint(ckpt, spec=spec, max_bytes=checkpoint_bytes(spec))
-    times = frame_times(geo.until(stored), frames=stored["run"]["frames"])
+    times = geo.frame_times(stored, geo.until(stored))
     check_meta(meta, times, str(out))
     if meta.get("config_hash") != config_hash(stored):
         raise CheckpointError(f"resume = {str(out)!r}: checkpoint and config.toml do not belong "

@@ -23,7 +23,19 @@ import numpy as np
 from ...errors import CheckpointError, ConfigError, quote
 
 __all__ = ["Fill", "read_fill", "fill_path", "fill_of_model", "fill_of_cylinder", "FILL_KEY",
-           "FILL_KINDS"]
+           "FILL_KINDS", "SNAPSHOT", "save_snapshot", "read_snapshot"]
+
+#: the file in a discharge's output directory that holds what it needs of its fill (the
+#: directory stands alone: info, redraw and resume work once the fill is moved or deleted)
+SNAPSHOT = "fill.npz"
+#: a snapshot's arrays and numbers: the :class:`Fill`'s attributes (its mixture is rebuilt
+#: from its config's [mixture], as the fill's geometry builds it)
+_ARRAYS = {"volume1": "f", "volume2": "f", "floor_rows": "i", "floor": "f"}
+_NUMBERS = {"dx": float, "dy": float, "length": float, "height": float, "grain_size": float,
+            "v": float, "gamma": float, "gravity": float, "total_volume": float,
+            "repose_angle": float, "surface_layer": float, "spout_radius": float,
+            "nx": int, "ny": int, "small_angle": bool, "flat": bool, "axisymmetric": bool}
+_snapshots = {}
 
 #: the geometries whose finished fill a discharge empties (asked of the registry by name)
 FILL_KINDS = ("silo", "cylinder")
@@ -84,6 +96,14 @@ def fill_path(value, base_dir=None):
     return Path(os.path.normpath(os.path.abspath(path)))
 
 
+def _file_stamp(path):
+    try:
+        st = os.stat(path)
+        return (str(path), st.st_size, st.st_mtime_ns, st.st_ino)
+    except OSError:
+        return None
+
+
 def _stamp(path):
     out = []
     for name in ("config.toml", "checkpoint.npz"):
@@ -95,15 +115,33 @@ def _stamp(path):
     return tuple(out)
 
 
-def read_fill(value, base_dir=None):
+def read_fill(value, base_dir=None, state=None):
     """The :class:`Fill` in the directory ``value`` names; ConfigError naming ``discharge.fill``.
 
-    Refused (one line): not a directory, not a run's directory of this
-    package (or an unreadable one), a run that has not finished, a geometry
-    other than the 2-D silo, a floor that is not flat.
+    With ``state`` (the fingerprint ``discharge.fill_state`` recorded when the
+    discharge was configured), the discharge's own copy of its fill is taken
+    instead when there is one (:data:`SNAPSHOT` in ``base_dir``, the
+    discharge's output directory, :func:`read_snapshot`): the fill's
+    directory is then not looked at.  Refused (one line): not a directory,
+    not a run's directory of this package (or an unreadable one), a run that
+    has not finished, a geometry other than the 2-D silo, a floor that is not
+    flat.
     """
     path = fill_path(value, base_dir)
     where = f"{FILL_KEY} = {quote(str(value))}"
+    if state is not None:  # the discharge's own copy (read again when its file changed)
+        key = (str(path), state)
+        hit = _snapshots.get(key)
+        snap = None if hit is None else hit[1]
+        if base_dir is not None:
+            stamp = _file_stamp(Path(base_dir) / SNAPSHOT)
+            if hit is None or hit[0] != stamp:
+                snap = read_snapshot(Path(base_dir) / SNAPSHOT, state, where)
+                _snapshots.clear()
+                if snap is not None:
+                    _snapshots[key] = (stamp, snap)
+        if snap is not None:
+            return snap
     if not path.is_dir():
         raise ConfigError(f"{where}: no such directory (give the output directory of a "
                           "finished fill)")
@@ -145,6 +183,70 @@ def read_fill(value, base_dir=None):
     fill.fingerprint = f"{meta.get('config_hash')}:{state['steps']}:{float(state['t'])!r}"
     _cache.clear()  # one fill at a time is enough
     _cache[key] = (stamp, fill)
+    return fill
+
+
+def save_snapshot(fill, path):
+    """Write what a discharge needs of its ``fill`` (:class:`Fill`) to ``path`` (atomically;
+    :func:`read_snapshot` reads it back, bit for bit)."""
+    from ...io.checkpoint import save_checkpoint
+    state = {k: np.asarray(getattr(fill, k), dtype=np.int64 if kind == "i" else float)
+             for k, kind in _ARRAYS.items()}
+    t, steps = fill.fingerprint.split(":")[-2:][::-1]  # the fill's end (a checkpoint has them)
+    state.update(t=float(t), steps=int(steps))
+    meta = {k: kind(getattr(fill, k)) for k, kind in _NUMBERS.items() if hasattr(fill, k)}
+    meta.update(kind="fill snapshot", path=str(fill.path), fingerprint=fill.fingerprint,
+                poured=[float(p) for p in fill.poured], cfg=fill.cfg)
+    save_checkpoint(path, state, meta)
+
+
+def read_snapshot(path, state, where):
+    """The :class:`Fill` a discharge's :data:`SNAPSHOT` holds, or None when there is none or
+    it is another fill's (its fingerprint is not ``state``); ConfigError (one line naming
+    ``where``) when it is unusable.  The file is untrusted: its arrays' headers, shapes and
+    values are checked, its numbers' types."""
+    from ...config.mixture import mixture_from_config
+    from ...errors import check_state
+    from ...io.checkpoint import load_checkpoint
+    path = Path(path)
+    if not path.is_file():
+        return None
+    try:
+        arrays, meta = load_checkpoint(path)  # its shapes are in its meta: checked below
+        if meta.get("kind") != "fill snapshot" or meta.get("fingerprint") != state:
+            return None
+        fill = Fill()
+        for k, kind in _NUMBERS.items():
+            if k in meta:
+                v = meta[k]
+                if isinstance(v, bool) != (kind is bool) or not isinstance(v, (int, float)) \
+                        or (kind is int and not isinstance(v, int)) or not math.isfinite(v):
+                    raise CheckpointError(f"{k} = {quote(v)}: not a {kind.__name__}")
+                setattr(fill, k, kind(v))
+        missing = [k for k in _NUMBERS if k != "spout_radius" and not hasattr(fill, k)]
+        if missing:
+            raise CheckpointError(f"{missing[0]} is missing")
+        ny, nx = fill.ny, fill.nx
+        extra = sorted(set(arrays) - set(_ARRAYS) - {"t", "steps"})
+        if extra:
+            raise CheckpointError(f"unexpected array {quote(extra[0])}")
+        check_state(arrays, {"volume1": ((ny, nx), "f", 0.0, None),
+                             "volume2": ((ny, nx), "f", 0.0, None),
+                             "floor_rows": ((nx,), "i", 0, ny - 1),
+                             "floor": ((nx,), "f", None, None)}, where=path.name)
+        cfg, poured = meta.get("cfg"), meta.get("poured")
+        if not isinstance(cfg, dict) or not isinstance(cfg.get("mixture"), dict) or \
+                not isinstance(poured, list) or len(poured) != 2:
+            raise CheckpointError("its config or its poured volumes are missing")
+        fill.volume1, fill.volume2 = arrays["volume1"], arrays["volume2"]
+        fill.floor_rows, fill.floor = arrays["floor_rows"], arrays["floor"]
+        fill.poured = (float(poured[0]), float(poured[1]))
+        fill.cfg, fill.fingerprint = cfg, state
+        fill.path = Path(str(meta.get("path")))
+        fill.mixture = mixture_from_config(cfg["mixture"])
+    except (CheckpointError, ConfigError, KeyError, TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: the discharge's copy of its fill, {path}, is unusable "
+                          f"({' '.join(str(exc).split())[:160]})") from None
     return fill
 
 

@@ -54,7 +54,7 @@ class DischargeGeometry(Geometry):
         value = cfg["discharge"]["fill"]
         if value is None:
             raise ConfigError(f"{FILL_KEY}: missing (the output directory of a finished fill)")
-        return read_fill(value, base_dir)
+        return read_fill(value, base_dir, state=cfg["discharge"]["fill_state"])
 
     # ---------------------------------------------------------------- configs
     def resolve(self, cfg, base_dir=None):
@@ -115,6 +115,7 @@ class DischargeGeometry(Geometry):
             for k in ("steps", "disk_bytes", "checkpoint_bytes"):
                 est[k] = est[k] + first[k]
             est["memory_bytes"] = est["memory_bytes"] + first["memory_bytes"]
+            est["frames"] = 2 * cfg["run"]["frames"]  # the fill's, then the discharge's
         return est
 
     def build(self, cfg):
@@ -145,6 +146,20 @@ class DischargeGeometry(Geometry):
         fill = self._fill(cfg)
         return fill.nx * fill.ny
 
+    def timed_parts(self, cfg, est):
+        """A fill followed by its discharge is timed in two parts, each on its own sample
+        with its kernels compiled first: the fill's (its geometry's) and the discharge's
+        (:func:`.sequence.discharge_sample`, of the deposit's cells)."""
+        if not is_combined(cfg):
+            return super().timed_parts(cfg, est)
+        from .sequence import discharge_sample, fill_config
+        fcfg, geo, fill = fill_config(cfg), self._fill_geo(), self._fill(cfg)
+        first = geo.timed_parts(fcfg, geo.estimate(fcfg))
+        steps = schema.estimate(cfg, fill)["steps"]
+        return ([("the fill" + (f" ({label})" if label else ""), sample, n, k)
+                 for label, sample, n, k in first]
+                + [("the discharge", lambda: discharge_sample(cfg), fill.nx * fill.ny, steps)])
+
     def dry_run_head(self, cfg, est):
         fill = self._fill(cfg)
         return f"cells: deposit {fill.nx} x {fill.ny} = {fill.nx * fill.ny:,}, all moving"
@@ -155,6 +170,23 @@ class DischargeGeometry(Geometry):
         return METRIC_KINDS
 
     # ---------------------------------------------------------------- a run
+    def start_outputs(self, cfg):
+        """The discharge's own copy of its fill (:data:`.fill.SNAPSHOT`): its output directory
+        stands alone, the fill's may be moved or deleted."""
+        if is_combined(cfg):
+            return []
+        from .fill import SNAPSHOT, save_snapshot
+        fill = self._fill(cfg)
+        return [(SNAPSHOT, lambda path: save_snapshot(fill, path))]
+
+    def frame_times(self, cfg, until):
+        """A fill followed by its discharge: the fill's frames as the fill alone writes
+        them, then the discharge's (:func:`.sequence.frame_times`)."""
+        if is_combined(cfg):
+            from .sequence import frame_times
+            return frame_times(cfg, until)
+        return super().frame_times(cfg, until)
+
     def frame_writers(self, out, frames, cfg):
         """The ParaView series and ``outlet.csv`` (rewritten at each frame)."""
         from .output import save_outlet_csv
@@ -189,6 +221,13 @@ class DischargeGeometry(Geometry):
         if not hasattr(model, "phase"):
             return metrics(model, config_hash=config_hash)
         out = metrics(model.discharge, config_hash=config_hash)
+        # the job's steps and computing time: the fill's and the discharge's
+        out["discharge_steps"] = out["steps"]
+        out["steps"], out["wall_time_s"] = model.steps, model.wall_time
+        out["units"]["steps"] = ("1 (count): steps of the job, the fill's (fill.steps) and the "
+                                 "discharge's (discharge_steps)")
+        out["units"]["discharge_steps"] = "1 (count): steps of the discharge"
+        out["units"]["wall_time_s"] = "s: compute time of the job (the fill's and the discharge's)"
         filled = [(t, v) for t, v in frame_values if t <= model.t_fill]
         out["fill"] = model.fill_geometry.metrics(model.fill, filled, config_hash)
         out["fill"].pop("units", None)
@@ -256,7 +295,9 @@ class DischargeGeometry(Geometry):
 
     def done_text(self, result):
         o = result["outlet"]
-        return (f"{result['flow']} flow, discharged {num(o['discharged_fraction'])} of the fill; "
+        both = (f"{result['fill']['steps']} of the fill, {result['discharge_steps']} of the "
+                "discharge; " if "fill" in result and "discharge_steps" in result else "")
+        return both + (f"{result['flow']} flow, discharged {num(o['discharged_fraction'])} of the fill; "
                 f"outlet phi1 CV {num(o['cv'])}, within 10% of the fill's mean until "
                 f"{num(o['fraction_within_10pc'])} had left")
 

@@ -56,9 +56,13 @@ DISCHARGE = {
                                  "with the fill's surface flow (exchange, segregation; on a "
                                  "cylinder's rings too); false: they slide at the mean repose "
                                  "angle keeping their composition"),
-    "beverloo_k": (float, BEVERLOO_K, "Beverloo's k (in grain sizes d: the empty annulus "
-                                      "k d), >= 0"),
+    "beverloo_k": (float, None, f"Beverloo's k (in grain sizes d: the empty annulus k d), "
+                                f">= 0 (default {BEVERLOO_K:g}); with a given rate, an outlet "
+                                f"must still be wider than {BEVERLOO_K:g} d"),
 }
+
+#: the keys of Beverloo's law: a given ``rate`` leaves them out (the rate is given or the law's)
+BEVERLOO_KEYS = ("beverloo_c", "beverloo_k")
 
 #: the [run] keys of a discharge
 DISCHARGE_RUN = run_keys(
@@ -129,24 +133,34 @@ def resolve(cfg, fill):
     L = fill.length / fill.grain_size
     lim = LIMITS
     ring = getattr(fill, "axisymmetric", False)
-    if c["beverloo_c"] is None:
-        c["beverloo_c"] = BEVERLOO_C_3D if ring else BEVERLOO_C
+    given = [k for k in BEVERLOO_KEYS if c[k] is not None]
+    if c["rate"] is not None and given:
+        raise ConfigError(f"discharge.rate = {quote(c['rate'])} and discharge.{given[0]} = "
+                          f"{quote(c[given[0]])}: the rate is either given or Beverloo's law's; "
+                          f"leave out one of them")
+    if c["rate"] is None:  # Beverloo's law: its keys' defaults (a given rate has none)
+        if c["beverloo_c"] is None:
+            c["beverloo_c"] = BEVERLOO_C_3D if ring else BEVERLOO_C
+        if c["beverloo_k"] is None:
+            c["beverloo_k"] = BEVERLOO_K
+    k = BEVERLOO_K if c["beverloo_k"] is None else c["beverloo_k"]
     if c["surface_flow"] is None:
         c["surface_flow"] = True
     if ring:
-        _check_cylinder(cfg, c, L)
+        _check_cylinder(cfg, c, L, k)
     elif c["outlet_radius"] is not None:
         raise ConfigError(f"discharge.outlet_radius = {quote(c['outlet_radius'])}: a "
                           "cylinder's key; a 2-D silo's outlet has outlet_width")
     check_all(cfg, [
         ("discharge.kinematic_b", 0 < c["kinematic_b"] <= lim["length"],
          f"must lie in (0, {lim['length']:g}] grain sizes"),
-        ("discharge.beverloo_c", 0 < c["beverloo_c"] <= 100, "must lie in (0, 100]"),
-        ("discharge.beverloo_k", 0 <= c["beverloo_k"] <= 100, "must lie in [0, 100]"),
+        ("discharge.beverloo_c", c["beverloo_c"] is None or 0 < c["beverloo_c"] <= 100,
+         "must lie in (0, 100]"),
+        ("discharge.beverloo_k", 0 <= k <= 100, "must lie in [0, 100]"),
         ("discharge.outlet_width", ring or c["outlet_width"] <= L,
          f"an outlet wider than the silo (L = {L:g} grain sizes)"),
-        ("discharge.outlet_width", ring or c["outlet_width"] > c["beverloo_k"],
-         f"must exceed beverloo_k = {c['beverloo_k']:g} grain sizes (Beverloo's law: no flow, "
+        ("discharge.outlet_width", ring or c["outlet_width"] > k,
+         f"must exceed beverloo_k = {k:g} grain sizes (Beverloo's law: no flow, "
          "the outlet jams)"),
         ("discharge.rate", c["rate"] is None or 0 < c["rate"] <= lim["influx"] * 1e3,
          f"must lie in (0, {lim['influx'] * 1e3:g}] v d"),
@@ -176,7 +190,7 @@ def resolve(cfg, fill):
                           "cfl takes fewer)")
 
 
-def _check_cylinder(cfg, c, radius):
+def _check_cylinder(cfg, c, radius, k):
     """The outlet of a cylinder's discharge: on its axis, of radius ``R_0`` in
     ``(k d / 2, r_w]``."""
     if c["outlet_radius"] is None:
@@ -188,9 +202,9 @@ def _check_cylinder(cfg, c, radius):
     if not 0 < r0 <= radius * (1 + 1e-12):
         raise ConfigError(f"discharge.outlet_radius = {quote(r0)}: must lie in (0, {radius:g}] "
                           "grain sizes (an outlet wider than the cylinder)")
-    if not 2 * r0 > c["beverloo_k"]:
+    if not 2 * r0 > k:
         raise ConfigError(f"discharge.outlet_radius = {quote(r0)}: the diameter must exceed "
-                          f"beverloo_k = {c['beverloo_k']:g} grain sizes (Beverloo's law: no "
+                          f"beverloo_k = {k:g} grain sizes (Beverloo's law: no "
                           "flow, the outlet jams)")
 
 
@@ -264,6 +278,8 @@ def estimate(cfg, fill):
     out["steps"] = int(math.ceil(p["until"] * per_cell / r["cfl"]))
     out["checkpoint_bytes"] = (2 * 8 * fill.nx * fill.ny + 2 * 8 * fill.nx
                                + 4 * 8 * (RECORDS + 1) + 4096)
+    if not is_combined(cfg):  # its own copy of its fill (fill.npz: two volumes, the floor)
+        out["disk_bytes"] += 2 * 8 * fill.nx * fill.ny + 2 * 8 * fill.nx + 2**16
     return out
 
 

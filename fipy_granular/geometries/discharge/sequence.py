@@ -8,7 +8,10 @@ registry's 2-D silo (asked by name, :data:`FILL_KIND`, never imported); the
 config's sections are the fill's, its ``[run]`` the fill's (frames, vtk,
 pictures and checkpoints for the whole run), and its ``[discharge]`` the
 discharge's keys with the discharge's ``fraction`` and ``cfl``
-(:data:`~.schema.FOLLOWING`).
+(:data:`~.schema.FOLLOWING`).  The frames (:func:`frame_times`) are the fill
+alone's (``run.frames`` equal parts of the fill, one at its end, where the
+run is still the fill's), then ``run.frames`` equal parts of the discharge:
+the fill steps as it does alone, to the bit.
 
 :class:`FillThenDischarge` holds the fill's model and, from the fill's end
 on, the discharge's, built from the fill's final state
@@ -24,7 +27,7 @@ import numpy as np
 from ...errors import CheckpointError
 
 __all__ = ["FILL_KIND", "FillThenDischarge", "fill_config", "combined_schema", "state_spec",
-           "plan_fill"]
+           "plan_fill", "frame_times", "discharge_sample"]
 
 #: the geometry whose fill a config with a following [discharge] runs
 FILL_KIND = "silo"
@@ -79,6 +82,44 @@ def state_spec(cfg):
     return out
 
 
+def frame_times(cfg, until):
+    """The frame times of a combined run ending at ``until``: the fill's alone (its own
+    frames, one at its end, so that it steps as the fill alone does), then ``run.frames``
+    equal parts of the discharge after the fill's end."""
+    from ...run.controller import frame_times as equal_parts
+    geo, fcfg, t_fill, _ = plan_fill(cfg)
+    return (geo.frame_times(fcfg, t_fill)
+            + equal_parts(until, frames=cfg["run"]["frames"], start=t_fill)[1:])
+
+
+def discharge_sample(cfg, max_cells=250_000):
+    """``(model, until)`` of a discharge like a combined run's, for timing its steps before
+    the fill has run (the dry run; a tiny one compiles the kernels).
+
+    On the fill's grid (a flat floor's with fewer rows when it has more than ``max_cells``
+    cells), from a flat-topped bed of the volume the fill will pour (at most 95% of the
+    room), half of each species, built as the run builds its discharge
+    (:func:`~.schema.build`).
+    """
+    import copy
+    from .schema import build
+    planned = plan_fill(cfg)[3]
+    fill = copy.copy(planned)
+    if fill.flat:
+        fill.ny = min(fill.ny, max(4, max_cells // fill.nx))
+        fill.height = fill.ny * fill.dy
+    rows = np.arange(fill.ny)[:, None]
+    is_open = rows >= fill.floor_rows[None, :]
+    cell = fill.dx * fill.dy
+    share = min(planned.total_volume / (cell * is_open.sum()), 0.95)
+    full = is_open & (rows < fill.floor_rows[None, :]
+                      + np.round(share * is_open.sum(axis=0))[None, :])
+    fill.volume1 = fill.volume2 = np.where(full, 0.5 * cell, 0.0)
+    fill.total_volume = float(full.sum() * cell)
+    model, plan = build(cfg, fill)
+    return model, plan["until"]
+
+
 class FillThenDischarge:
     """The fill's model until its end ``t_fill``, then the discharge's (one clock).
 
@@ -97,6 +138,7 @@ class FillThenDischarge:
         self.t_fill = plan["until"]
         self.discharge = None
         self._wall = 0.0
+        self._warm = False
         self._spec = state_spec(cfg)
 
     # ------------------------------------------------------------------ views
@@ -113,6 +155,11 @@ class FillThenDischarge:
     @property
     def t(self):
         return self.current.t
+
+    @property
+    def cells(self):
+        """Cells a step of the model that steps now updates."""
+        return self.current.cells
 
     @property
     def steps(self):
@@ -148,9 +195,16 @@ class FillThenDischarge:
         discharge after it; returns the steps taken."""
         t_end = float(t_end)
         taken = 0
+        if max_steps == 0 and self.discharge is None and not self._warm:
+            # compile (or load) the discharge's kernels now, on a tiny case: a run's timing
+            # and the dry run's are of warm kernels
+            discharge_sample(self.cfg, max_cells=64)[0].advance(0.0, max_steps=0)
+            self._warm = True
         if self.discharge is None:
             taken = self.fill.advance(min(t_end, self.t_fill), max_steps)
-            if self.fill.t >= self.t_fill:
+            # the discharge begins once time goes on past the fill's end: at the fill's end
+            # the run is still the fill's (its last frame, its metrics, as the fill alone)
+            if self.fill.t >= self.t_fill and t_end > self.t_fill:
                 self._begin_discharge()
         if self.discharge is not None and (taken < max_steps or max_steps == 0):
             if t_end > self.discharge.t or max_steps == 0:
