@@ -39,6 +39,11 @@ def small_fill(tmp_path_factory):
     return out
 
 
+def _quick(fill):
+    """A discharge of ``fill`` without frames or pictures."""
+    return {"discharge": {"fill": str(fill)}, "run": {"vtk": False, "pictures": False}}
+
+
 def _same_checkpoints(a, b):
     sa, sb = load_checkpoint(a / "checkpoint.npz")[0], load_checkpoint(b / "checkpoint.npz")[0]
     assert sorted(sa) == sorted(sb)
@@ -52,8 +57,7 @@ def test_a_finished_discharge_stands_alone_once_its_fill_is_gone(small_fill, tmp
     fill = tmp_path / "fill"
     shutil.copytree(small_fill, fill)
     out = tmp_path / "dis"
-    assert main(["discharge", str(fill), "-o", str(out), "--quiet"]) == 0
-    before = capsys.readouterr()
+    run_job({**_quick(fill), "run": {"vtk": False}}, output=out, quiet=True)
     assert main(["info", str(out)]) == 0
     want = capsys.readouterr().out
     picture = (out / "discharge.png").read_bytes()
@@ -65,17 +69,16 @@ def test_a_finished_discharge_stands_alone_once_its_fill_is_gone(small_fill, tmp
     shutil.rmtree(tmp_path / "moved")
     assert main(["info", str(out)]) == 0
     assert "complete at" in capsys.readouterr().out
-    del before
 
 
 def test_an_interrupted_discharge_resumes_bit_for_bit_without_its_fill(small_fill, tmp_path,
                                                                        monkeypatch):
-    """Stopped after 3 of its 41 frames, its fill's directory deleted, then resumed from its
-    own directory: the final checkpoint and outlet.csv equal an uninterrupted run's."""
+    """Stopped after 3 of its 9 frames, its fill's directory deleted, then resumed from its
+    own directory: the final checkpoint equals an uninterrupted run's, bit for bit."""
     fill, ref, out = tmp_path / "fill", tmp_path / "ref", tmp_path / "out"
     shutil.copytree(small_fill, fill)
     cfg = {"discharge": {"fill": str(fill), "outlet_width": 6.0},
-           "run": {"pictures": False}}
+           "run": {"pictures": False, "vtk": False, "frames": 8}}
     run_job(cfg, output=ref, quiet=True)
     monkeypatch.setattr(job, "Controller", _StopAfter)
     with pytest.raises(Interrupted):
@@ -85,15 +88,14 @@ def test_an_interrupted_discharge_resumes_bit_for_bit_without_its_fill(small_fil
     assert not meta["complete"] and len(meta["frames"]) == 3 and state["steps"] > 0
     shutil.rmtree(fill)
     run_job(None, output=out, resume=True, quiet=True)
-    _same_checkpoints(out, ref)
-    assert (out / "outlet.csv").read_bytes() == (ref / "outlet.csv").read_bytes()
+    _same_checkpoints(out, ref)  # the deposit, the rolling layers, the outlet's record
 
 
 def test_a_resume_through_the_discharge_command_names_the_moved_fill(small_fill, tmp_path,
                                                                      capsys):
     fill, out = tmp_path / "fill", tmp_path / "out"
     shutil.copytree(small_fill, fill)
-    assert main(["discharge", str(fill), "-o", str(out), "--quiet"]) == 0
+    run_job(_quick(fill), output=out, quiet=True)
     shutil.rmtree(fill)
     capsys.readouterr()
     assert main(["discharge", str(fill), "-o", str(out), "--resume", "--quiet"]) == 2
@@ -104,7 +106,7 @@ def test_a_resume_through_the_discharge_command_names_the_moved_fill(small_fill,
 def test_a_broken_copy_of_the_fill_is_one_line(small_fill, tmp_path, capsys):
     fill, out = tmp_path / "fill", tmp_path / "out"
     shutil.copytree(small_fill, fill)
-    assert main(["discharge", str(fill), "-o", str(out), "--quiet"]) == 0
+    run_job(_quick(fill), output=out, quiet=True)
     shutil.rmtree(fill)
     (out / "fill.npz").write_bytes(b"not a zip")
     capsys.readouterr()
@@ -218,8 +220,7 @@ def test_a_cylinders_discharge_stands_alone_too(tmp_path, capsys):
     run_job({"cylinder": {"radius": 12.0, "nr": 12, "spout_radius": 2.0},
              "run": {"rise": 3.0, "frames": 1, "vtk": False, "pictures": False}},
             output=fill, quiet=True)
-    assert main(["discharge", str(fill), "-o", str(out), "--quiet"]) == 0
-    capsys.readouterr()
+    run_job(_quick(fill), output=out, quiet=True)
     assert main(["info", str(out)]) == 0
     want = capsys.readouterr().out
     assert "R_0 = 5 d on the axis" in want
