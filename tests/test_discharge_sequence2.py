@@ -147,8 +147,11 @@ def test_the_fill_of_a_sequence_writes_its_frames_and_metrics_as_alone(sequence)
     np.testing.assert_allclose(np.diff(t_both[n:]), (t_end - t_fill) / n, rtol=1e-12)
     assert len(t_both) == 2 * n + 1
     assert both["fill"]["rise_rate"]["measured"] is not None
-    for key in ("rise_rate", "mass_balance", "t"):
-        assert both["fill"][key] == alone[key], key
+    # every metric of the fill as alone (its layers, front, rise rate, books), but the times
+    # of the computer and the config's hash
+    mine = {k: v for k, v in alone.items()
+            if k not in ("wall_time_s", "elapsed_s", "config_hash", "units")}
+    assert mine and {k: both["fill"][k] for k in mine} == mine
 
 
 def test_the_closing_line_counts_the_jobs_steps(sequence, tmp_path, capsys):

@@ -34,7 +34,8 @@ DISCHARGE = {
                         "to the config file; its deposit and [mixture] are used, nothing is "
                         "written there"),
     "fill_state": (str, None, "recorded when the discharge is configured: the fill's config "
-                              "hash and final step (a fill changed since is refused)"),
+                              "hash and final step (the discharge's output keeps that fill in "
+                              "fill.npz; without it, a fill changed since is refused)"),
     "outlet_width": (float, 10.0, "grain sizes: width D of the outlet in the floor, in "
                                   "(beverloo_k, L]", "length"),
     "outlet_radius": (float, None, "grain sizes: radius R_0 of a cylinder's outlet, on its "
