@@ -24,18 +24,21 @@ def dry_run(cfg=None, measure=True):
 
     Cells, steps (an estimate from the step limits), memory, disk per frame
     and in all, and the expected time from a cost per cell and step measured
-    here on a short piece of the same fill (at most 2000 cells wide).
+    here on a short piece of the same fill (at most 2000 cells wide), its
+    kernels compiled first; a run of several parts (a fill, then its
+    discharge) has each part timed on its own sample
+    (:meth:`~fipy_granular.geometries.base.Geometry.timed_parts`).
     """
     cfg = resolve(cfg)
     geo = geometry_of(cfg)
     est = geo.estimate(cfg)
     r = cfg["run"]
-    cells = geo.surface_cells(cfg)
     lines = [geo.dry_run_head(cfg, est),
              f"steps: about {est['steps']:,.0f} (duration "
              f"{geo.until(cfg) * cfg['mixture']['gamma']:.6g} / gamma)",
              f"memory: about {est['memory_bytes'] / 1e6:,.1f} MB",
-             f"disk: at most {est['frame_bytes'] / 1e6:,.2f} MB per frame x {est.get('frames', r['frames']) + 1} "
+             f"disk: at most {est['frame_bytes'] / 1e6:,.2f} MB per frame x "
+             f"{est.get('frames', r['frames']) + 1} "
              f"frames{'' if r['vtk'] else ' (run.vtk = false: none written)'}, checkpoint "
              f"{est['checkpoint_bytes'] / 1e6:,.2f} MB; at most "
              f"{est['disk_bytes'] / 1e6:,.1f} MB in all (uncompressed; the frames are "

@@ -297,9 +297,9 @@ class DischargeGeometry(Geometry):
         o = result["outlet"]
         both = (f"{result['fill']['steps']} of the fill, {result['discharge_steps']} of the "
                 "discharge; " if "fill" in result and "discharge_steps" in result else "")
-        return both + (f"{result['flow']} flow, discharged {num(o['discharged_fraction'])} of the fill; "
-                f"outlet phi1 CV {num(o['cv'])}, within 10% of the fill's mean until "
-                f"{num(o['fraction_within_10pc'])} had left")
+        return both + (f"{result['flow']} flow, discharged {num(o['discharged_fraction'])} of "
+                       f"the fill; outlet phi1 CV {num(o['cv'])}, within 10% of the fill's mean "
+                       f"until {num(o['fraction_within_10pc'])} had left")
 
 
 GEOMETRY = DischargeGeometry()
