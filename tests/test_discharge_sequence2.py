@@ -87,20 +87,30 @@ def test_an_interrupted_discharge_resumes_bit_for_bit_without_its_fill(small_fil
     state, meta = load_checkpoint(out / "checkpoint.npz")
     assert not meta["complete"] and len(meta["frames"]) == 3 and state["steps"] > 0
     shutil.rmtree(fill)
+    twin = tmp_path / "twin"  # the same stopped run, resumed through the discharge command
+    shutil.copytree(out, twin)
     run_job(None, output=out, resume=True, quiet=True)
     _same_checkpoints(out, ref)  # the deposit, the rolling layers, the outlet's record
+    assert main(["discharge", str(fill), "-o", str(twin), "--resume", "--quiet"]) == 0
+    _same_checkpoints(twin, ref)
 
 
 def test_a_resume_through_the_discharge_command_names_the_moved_fill(small_fill, tmp_path,
                                                                      capsys):
+    """With an option (a config to compare with OUT's) the gone RUN is read, and named;
+    without, a finished OUT says so."""
     fill, out = tmp_path / "fill", tmp_path / "out"
     shutil.copytree(small_fill, fill)
     run_job(_quick(fill), output=out, quiet=True)
     shutil.rmtree(fill)
     capsys.readouterr()
-    assert main(["discharge", str(fill), "-o", str(out), "--resume", "--quiet"]) == 2
+    assert main(["discharge", str(fill), "-o", str(out), "--resume", "--quiet",
+                 "--outlet-width", "10"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("error: discharge.fill = "), err
+    assert main(["discharge", str(fill), "-o", str(out), "--resume", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "that run is complete" in err, err
 
 
 def test_a_broken_copy_of_the_fill_is_one_line(small_fill, tmp_path, capsys):

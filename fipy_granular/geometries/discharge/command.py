@@ -49,12 +49,19 @@ def config_of(args):
     """``(raw config, output directory, the command that resumes it)`` of the parsed ``args``.
 
     A discharge never writes into the fill's directory: an OUT inside RUN is a
-    ValueError (one line, exit status 2).
+    ValueError (one line, exit status 2).  A ``--resume`` without options of a
+    discharge of RUN whose RUN is gone gives no config (None): OUT's own
+    (its copy of its fill, ``fill.npz``) is resumed.
     """
     out, fill = Path(args.output), Path(args.fill)
     if out.resolve() == fill.resolve() or fill.resolve() in out.resolve().parents:
         raise ValueError(f"--output = {args.output!r}: a discharge never writes into the "
                          "fill's directory RUN; give another OUT")
+    again = f"fipy-granular {NAME} {args.fill} -o {args.output} --resume"
+    if args.resume and _stands_alone(out, fill) and not getattr(args, "no_surface_flow", False) \
+            and all(getattr(args, k, None) is None for k in ("outlet_width", "outlet_radius",
+                                                            "kinematic_b", "rate")):
+        return None, out, again
     keys = {"fill": str(fill.resolve())}
     for key, value in (("outlet_width", args.outlet_width),
                        ("outlet_radius", getattr(args, "outlet_radius", None)),
@@ -64,5 +71,19 @@ def config_of(args):
             keys[key] = value
     if getattr(args, "no_surface_flow", False):
         keys["surface_flow"] = False
-    again = f"fipy-granular {NAME} {args.fill} -o {args.output} --resume"
     return {NAME: keys}, out, again
+
+
+def _stands_alone(out, fill):
+    """Whether OUT is a discharge of RUN (its config names it) that holds its copy of RUN while
+    RUN is gone."""
+    from ...config.files import read_toml
+    from ...errors import ConfigError
+    from .fill import SNAPSHOT, fill_path
+    if fill.exists() or not (out / SNAPSHOT).is_file():
+        return False
+    try:
+        named = read_toml(out / "config.toml")["discharge"]["fill"]
+        return fill_path(named) == fill_path(str(fill))
+    except (ConfigError, KeyError, TypeError, OSError):
+        return False
