@@ -35,7 +35,8 @@ __all__ = ["OK", "PAUSED", "FULL", "BROKEN", "THETA_MAX", "MARGIN", "MEAN_STEP",
            "estimate_dt_slab", "estimate_dt_rings", "estimate_dt_drum", "check_reference",
            "check_stepping", "STEPPINGS", "MAX_STEPS", "flow_speeds", "pour_speed",
            "flow_fast_dt", "flow_stable_dt", "flow_fast_dt_rings", "estimate_dt_rings_flow",
-           "drum_floor_speed", "estimate_dt_drum_flow"]
+           "drum_floor_speed", "estimate_dt_drum_flow", "drum_fast_dt", "DRUM_FAST_UPHILL",
+           "DRUM_MEAN_STEP"]
 
 #: status of a compiled loop: reached t_end, paused (max_steps), deposit overflowed, broken state
 OK, PAUSED, FULL, BROKEN = 0, 1, 2, 3
@@ -51,6 +52,9 @@ MEAN_STEP = 0.75
 MAX_STEPS = 2**62
 #: the steppings a model accepts
 STEPPINGS = ("fast", "reference")
+#: the drum's default fast_uphill, half the silo's; the drum's mean step over the limit of
+#: its steady centre layer (measured 0.58-0.98), its estimates' factor (docs/model.md, 5.3)
+DRUM_FAST_UPHILL, DRUM_MEAN_STEP = 0.4, 0.75
 #: the reference stepping's largest cfl and gamma_dt (a peak cell feeds both faces)
 REFERENCE_MAX = 0.5
 
@@ -338,6 +342,34 @@ def drum_limit(dt, ds, cfl, dphi, omega, advect, e, hmax):
     return dt
 
 
+@njit(cache=True)
+def drum_fast_dt(h, af, R1, R2, ds, v, gamma, cfl, cfl_uphill, thick, shear, floor_speed):
+    """:func:`slab_fast_limit` of a drum's surface, before :func:`drum_limit` (docs/model.md,
+    section 5.3): face k (angle ``af_k``) takes cell k's grains where ``af_k >= 0``, cell
+    k-1's otherwise, face 0 the lowest cell's, face n none; ``nout`` the most outflow faces
+    of a cell holding grains, the wave speed the largest of :func:`flow_speeds` (at least
+    ``floor_speed``), the uphill speed the largest ``R / (1 + t^2)``, t the slope dh/ds of
+    the face that sets ``theta = max(af_k, -af_{k+1}, 0)`` (0 where theta is 0)."""
+    n = R1.shape[0]
+    speed = 0.0
+    nout = 1
+    umax = floor_speed
+    for k in range(n):
+        r = R1[k] + R2[k]
+        if r <= 0.0:
+            continue
+        nout = max(nout, (1 if (k == 0 or af[k] >= 0.0) else 0)
+                   + (1 if (k < n - 1 and af[k + 1] < 0.0) else 0))
+        lower, upper = af[k], -af[k + 1]
+        if lower >= upper and lower > 0.0:
+            t = (h[k] - h[k - 1]) / ds if k > 0 else 0.0
+        else:
+            t = (h[k + 1] - h[k]) / ds if (upper > 0.0 and k < n - 1) else 0.0
+        speed = max(speed, r / (1.0 + t * t))
+        umax = max(umax, flow_speeds(thick, v, shear, r)[1])
+    return slab_fast_limit(ds, umax, gamma, cfl, cfl_uphill, nout, speed)
+
+
 def drum_floor_speed(omega, half_chord, v, thick, shear):
     """The least wave speed of a drum's step with a flow law: that of the steady layer at the
     centre of the surface, which carries ``q = Omega c^2 / 2`` (:func:`pour_speed` of q: v
@@ -347,13 +379,24 @@ def drum_floor_speed(omega, half_chord, v, thick, shear):
 
 
 def estimate_dt_drum_flow(ds, omega, half_chord, n_phi, run, shear):
-    """:func:`estimate_dt_drum` of the thick law (grain units, ``shear`` in units of gamma):
-    the steady layer at the centre ``sqrt(Omega c^2 / shear)`` and its wave speed
-    :func:`drum_floor_speed` in the reference limits."""
+    """:func:`estimate_dt_drum` of the thick law: the centre layer ``sqrt(Omega c^2 / shear)``
+    at the wave speed :func:`drum_floor_speed` (grain units, shear in units of gamma)."""
     R = math.sqrt(omega * half_chord ** 2 / shear)
     u = drum_floor_speed(omega, half_chord, 1.0, True, shear)
-    dt = reference_limit(ds, u, 1.0, run["cfl"], run["gamma_dt"], 0.0, R)
-    return drum_limit(dt, ds, run["cfl"], 2.0 * math.pi / n_phi, omega, False, 0.0, 0.0)
+    return _drum_estimate(ds, u, R, omega, n_phi, run)
+
+
+def _drum_estimate(ds, u, R, omega, n_phi, run):
+    """:data:`DRUM_MEAN_STEP` of the drum's step at the layer R and wave speed u (a config's
+    ``[run]``; no ``stepping``: the reference one)."""
+    if run.get("stepping", "reference") == "fast":
+        cfl = run["fast_cfl"]
+        dt = slab_fast_limit(ds, u, 1.0, cfl, run["fast_uphill"], 1, R)
+    else:
+        cfl = run["cfl"]
+        dt = reference_limit(ds, u, 1.0, cfl, run["gamma_dt"], 0.0, R)
+    return drum_limit(DRUM_MEAN_STEP * dt, ds, cfl, 2.0 * math.pi / n_phi, omega, False,
+                      0.0, 0.0)
 
 
 # ------------------------------------------------------------------ estimates (grain units)
@@ -402,11 +445,9 @@ def estimate_dt_rings(spout_radius, dr, R_spout, run, cos2):
 
 
 def estimate_dt_drum(ds, omega, half_chord, n_phi, run):
-    """The step of a drum (grain units) with the steady thin flow's thickest layer
-    ``Omega c^2 / 2`` (docs/model.md, section 5.3)."""
-    dt = reference_limit(ds, 1.0, 1.0, run["cfl"], run["gamma_dt"], 0.0,
-                         0.5 * omega * half_chord ** 2)
-    return drum_limit(dt, ds, run["cfl"], 2.0 * math.pi / n_phi, omega, False, 0.0, 0.0)
+    """The mean step of a drum (grain units) at the steady thin flow's thickest layer
+    ``Omega c^2 / 2`` (docs/model.md, section 5.3), in the run's stepping."""
+    return _drum_estimate(ds, 1.0, 0.5 * omega * half_chord ** 2, omega, n_phi, run)
 
 
 # ------------------------------------------------------------------ parameter checks

@@ -57,71 +57,128 @@ def _sweep_overlap(lo, length, j, dphi):
 
 @njit(cache=True)
 def _normalise(k, lay1, lay2, sub1, sub2, layer_volume):
-    """Keep column k's surface layer at ``layer_volume``: overflow beneath, refill from beneath."""
-    s = lay1[k] + lay2[k]
+    """Keep column k's surface layer at ``layer_volume``: overflow beneath, refill from beneath.
+
+    The column is read once and written once, arithmetic on scalars between (as
+    :func:`_take`: numba's reference counting in branches that write arrays cost more
+    than the arithmetic)."""
+    l1 = lay1[k]
+    l2 = lay2[k]
+    b1 = sub1[k]
+    b2 = sub2[k]
+    s = l1 + l2
     if s > layer_volume:
         fr = (s - layer_volume) / s
-        e1 = lay1[k] * fr
-        e2 = lay2[k] * fr
-        lay1[k] -= e1
-        lay2[k] -= e2
-        sub1[k] += e1
-        sub2[k] += e2
+        e1 = l1 * fr
+        e2 = l2 * fr
+        l1 -= e1
+        l2 -= e2
+        b1 += e1
+        b2 += e2
     elif s < layer_volume:
-        b = sub1[k] + sub2[k]
+        b = b1 + b2
         if b > 0.0:
             need = layer_volume - s
             if need >= b:
-                lay1[k] += sub1[k]
-                lay2[k] += sub2[k]
-                sub1[k] = 0.0
-                sub2[k] = 0.0
+                l1 += b1
+                l2 += b2
+                b1 = 0.0
+                b2 = 0.0
             else:
                 fr = need / b
-                e1 = sub1[k] * fr
-                e2 = sub2[k] * fr
-                sub1[k] -= e1
-                sub2[k] -= e2
-                lay1[k] += e1
-                lay2[k] += e2
+                e1 = b1 * fr
+                e2 = b2 * fr
+                b1 -= e1
+                b2 -= e2
+                l1 += e1
+                l2 += e2
+    lay1[k] = l1
+    lay2[k] = l2
+    sub1[k] = b1
+    sub2[k] = b2
+
+
+@njit(cache=True, inline="always")
+def _part(need, a, b):
+    """``(x1, x2, rest1, rest2)``: up to ``need`` of the pair ``(a, b)``, in proportion."""
+    tot = a + b
+    if need <= 0.0 or tot <= 0.0:
+        return 0.0, 0.0, a, b
+    if need < tot:
+        fr = need / tot
+        x1 = a * fr
+        x2 = b * fr
+        return x1, x2, a - x1, b - x2
+    return a, b, 0.0, 0.0
 
 
 @njit(cache=True)
 def _take(k, need, sub1, sub2, lay1, lay2, R1, R2, ds):
     """Take up to ``need`` from column k: the store beneath, the layer, then the rolling grains.
 
-    Returns the volumes of species 1 and 2 taken.
+    Returns the volumes of species 1 and 2 taken.  The arrays are read once and written
+    once (:func:`_part` on scalars between): the same numbers as taking source by source,
+    without numba's reference counting in the branches (which cost 100 ns a call).
     """
-    t1 = 0.0
-    t2 = 0.0
-    for src in range(3):
-        if need <= 0.0:
-            break
-        if src == 0:
-            a, b = sub1[k], sub2[k]
-        elif src == 1:
-            a, b = lay1[k], lay2[k]
-        else:
-            a, b = R1[k] * ds, R2[k] * ds
-        tot = a + b
-        if tot <= 0.0:
-            continue
-        fr = need / tot if need < tot else 1.0
-        x1 = a * fr
-        x2 = b * fr
-        if src == 0:
-            sub1[k] = a - x1 if fr < 1.0 else 0.0
-            sub2[k] = b - x2 if fr < 1.0 else 0.0
-        elif src == 1:
-            lay1[k] = a - x1 if fr < 1.0 else 0.0
-            lay2[k] = b - x2 if fr < 1.0 else 0.0
-        else:
-            R1[k] = (a - x1) / ds if fr < 1.0 else 0.0
-            R2[k] = (b - x2) / ds if fr < 1.0 else 0.0
-        t1 += x1
-        t2 += x2
-        need -= x1 + x2
-    return t1, t2
+    r1 = R1[k]
+    r2 = R2[k]
+    x1, x2, s1, s2 = _part(need, sub1[k], sub2[k])
+    need = need - (x1 + x2)
+    y1, y2, l1, l2 = _part(need, lay1[k], lay2[k])
+    need = need - (y1 + y2)
+    a = r1 * ds
+    b = r2 * ds
+    z1, z2, c1, c2 = _part(need, a, b)
+    took = need > 0.0 and a + b > 0.0
+    sub1[k] = s1
+    sub2[k] = s2
+    lay1[k] = l1
+    lay2[k] = l2
+    R1[k] = c1 / ds if took else r1
+    R2[k] = c2 / ds if took else r2
+    return x1 + y1 + z1, x2 + y2 + z2
+
+
+@njit(cache=True, inline="always")
+def _settle_values(q1, q2, a1, a2, b1, b2):
+    """:func:`_settle` on scalars: ``(o1, o2, a1, a2, b1, b2)``, the volumes set rolling
+    (< 0: laid) and the layer ``a`` and the store ``b`` after."""
+    q = q1 + q2
+    r1 = 0.0
+    r2 = 0.0
+    if q <= 0.0:
+        tot = -q
+        if tot > 0.0:
+            c1 = min(max(-q1 / tot, 0.0), 1.0)
+            l1 = c1 * tot
+            l2 = tot - l1
+            a1 = a1 + l1
+            a2 = a2 + l2
+            r1 = -l1
+            r2 = -l2
+    else:
+        q = min(q, a1 + a2 + b1 + b2)
+        s = a1 + a2
+        if s > 0.0:
+            tl = min(q, s)
+            fr = tl / s
+            x1 = a1 * fr
+            x2 = a2 * fr
+            a1 = a1 - x1 if fr < 1.0 else 0.0
+            a2 = a2 - x2 if fr < 1.0 else 0.0
+            r1 += x1
+            r2 += x2
+            q -= tl
+        b = b1 + b2
+        if q > 0.0 and b > 0.0:
+            fr = min(q / b, 1.0)
+            x1 = b1 * fr
+            x2 = b2 * fr
+            b1 = b1 - x1 if fr < 1.0 else 0.0
+            b2 = b2 - x2 if fr < 1.0 else 0.0
+            r1 += x1
+            r2 += x2
+    return r1, r2, a1, a2, b1, b2
 
 
 @njit(cache=True)
@@ -131,44 +188,15 @@ def _settle(k, q1, q2, lay1, lay2, sub1, sub2, layer_volume):
     ``q_a`` > 0: static grains set rolling; < 0: rolling grains captured.
     Accretion lays the composition ``-q_a / q`` cut into [0, 1]; erosion
     picks up the layer's composition, then the store's beneath; the chord is
-    a floor that is never eroded.
+    a floor that is never eroded.  Returns the volumes set rolling (< 0: laid).  The
+    column is read once and written once (:func:`_settle_values`, as :func:`_take`).
     """
-    q = q1 + q2
-    if q <= 0.0:
-        tot = -q
-        if tot <= 0.0:
-            return 0.0, 0.0
-        c1 = min(max(-q1 / tot, 0.0), 1.0)
-        l1 = c1 * tot
-        l2 = tot - l1
-        lay1[k] += l1
-        lay2[k] += l2
-        return -l1, -l2
-    avail = lay1[k] + lay2[k] + sub1[k] + sub2[k]
-    q = min(q, avail)
-    r1 = 0.0
-    r2 = 0.0
-    s = lay1[k] + lay2[k]
-    if s > 0.0:
-        tl = min(q, s)
-        fr = tl / s
-        x1 = lay1[k] * fr
-        x2 = lay2[k] * fr
-        lay1[k] = lay1[k] - x1 if fr < 1.0 else 0.0
-        lay2[k] = lay2[k] - x2 if fr < 1.0 else 0.0
-        r1 += x1
-        r2 += x2
-        q -= tl
-    b = sub1[k] + sub2[k]
-    if q > 0.0 and b > 0.0:
-        fr = min(q / b, 1.0)
-        x1 = sub1[k] * fr
-        x2 = sub2[k] * fr
-        sub1[k] = sub1[k] - x1 if fr < 1.0 else 0.0
-        sub2[k] = sub2[k] - x2 if fr < 1.0 else 0.0
-        r1 += x1
-        r2 += x2
-    return r1, r2
+    o1, o2, a1, a2, b1, b2 = _settle_values(q1, q2, lay1[k], lay2[k], sub1[k], sub2[k])
+    lay1[k] = a1
+    lay2[k] = a2
+    sub1[k] = b1
+    sub2[k] = b2
+    return o1, o2
 
 
 @njit(cache=True)

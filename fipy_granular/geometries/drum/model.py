@@ -28,10 +28,10 @@ The frame and the discretisation are in docs/model.md, section 5.3; in short:
   - s^2) / (2 v)`` taken from the store (the exchange is proportional to R); a column
   steeper than ``slide_angle`` over its lower neighbour sets half its excess rolling.
 
-A flow law other than the paper's (docs/model.md, section 6.10.4, finite-rate percolation
-and hysteresis included) runs :func:`~.kernels_flow.drum_advance_flow`.
-
-The step: :func:`~fipy_granular.numerics.stepping.stable_dt` with the drum's limits
+A flow law other than the paper's (docs/model.md, section 6.10.4) runs
+:func:`~.kernels_flow.drum_advance_flow`, ``stepping="fast"`` (any law; docs/model.md, section
+5.3) :func:`~.kernels_fast.drum_advance_fast`.  The step: :func:`~fipy_granular.numerics.stepping.stable_dt`
+(fast: :func:`~fipy_granular.numerics.stepping.drum_fast_dt`) with the drum's limits
 (:func:`~fipy_granular.numerics.stepping.drum_limit`), landing exactly on ``t_end``.
 """
 
@@ -42,13 +42,15 @@ import numpy as np
 
 from ...errors import (ParameterError, SimulationError, check_count, check_finite,
                        check_positive, quote)
-from ...numerics.stepping import BROKEN, THETA_MAX, check_reference, drum_floor_speed
+from ...numerics.stepping import (BROKEN, DRUM_FAST_UPHILL, THETA_MAX, check_reference,
+                                  check_stepping, drum_floor_speed)
 from ...physics.flow import flow_law
 from ...physics.mixture import Mixture, check_angle
 from .bounds import (THICK_FLOW, THIN_FLOW, check_flow_depth, check_thick_flow,
                      check_thin_flow, chord_offset)
 from .checkpoint import DrumCheckpoint
 from .kernels import arc_inside, drum_advance
+from .kernels_fast import drum_advance_fast
 from .kernels_flow import drum_advance_flow
 
 __all__ = ["Drum", "chord_offset", "check_thin_flow", "check_thick_flow", "check_flow_depth",
@@ -58,10 +60,8 @@ _TWO_PI = 2.0 * math.pi
 
 
 class Drum(DrumCheckpoint):
-    """A thin rotating drum (a disk between two plates) partly filled with a mixture.
-
-    See the module docstring for the frame and the discretisation (docs/model.md,
-    "Rotating drum").
+    """A thin rotating drum (a disk between two plates) partly filled with a mixture (the
+    frame and the discretisation: the module docstring, docs/model.md, section 5.3).
 
     Parameters
     ----------
@@ -94,6 +94,11 @@ class Drum(DrumCheckpoint):
         The polar bed grid.
     cfl, gamma_dt : float
         Step control as in :class:`~fipy_granular.geometries.silo.model.Silo`.
+    stepping : {"reference", "fast"}
+        ``"reference"`` (the default, the explicit scheme as it was) or ``"fast"``: the
+        exchange integrated over a step, steps limited by ``fast_cfl`` and
+        ``fast_uphill`` (both in (0, 1]; the drum's ``fast_uphill`` defaults to 0.4, half
+        the silo's: docs/model.md, section 5.3, "Fast stepping").
     flow : FlowLaw, optional
         The flow law (:class:`fipy_granular.physics.flow.FlowLaw`), or its keywords
         ``law``, ``exchange_depth``, ``shear_rate``, ``stop_angle`` (docs/model.md,
@@ -105,7 +110,8 @@ class Drum(DrumCheckpoint):
     def __init__(self, mixture, radius, fill=0.5, omega=0.002, n=None, surface_layer=None,
                  initial=0.5, angle=None, store=None, slide_angle=None, advect_store=False,
                  n_rho=None, n_phi=None, cfl=0.2, gamma_dt=0.1, flow=None, law=None,
-                 exchange_depth=None, shear_rate=None, stop_angle=None):
+                 exchange_depth=None, shear_rate=None, stop_angle=None, stepping="reference",
+                 fast_cfl=1.0, fast_uphill=DRUM_FAST_UPHILL):
         if not isinstance(mixture, Mixture):
             raise ParameterError(f"mixture = {quote(mixture)}: must be a fipy_granular.Mixture")
         self.mixture = mixture
@@ -119,6 +125,8 @@ class Drum(DrumCheckpoint):
         check_flow_depth(self.omega, self.radius, mixture.v, self.flow)
         self.n = check_count("n", 2 * int(math.ceil(self.radius)) if n is None else n, 8)
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
+        self.stepping, self.fast_cfl, self.fast_uphill = check_stepping(stepping, fast_cfl,
+                                                                        fast_uphill)
         d = mixture.grain_size
         self.surface_layer = (d if surface_layer is None
                               else check_positive("surface_layer", surface_layer))
@@ -427,7 +435,12 @@ class Drum(DrumCheckpoint):
                 mix.lam, self.ds, mix.v, mix.gamma, self.omega, self.e, self.beta, self.slide,
                 self.advect_store, self.cfl, self.gamma_dt, self.layer_volume, self.t, t_end,
                 int(max_steps))
-        if self._fl is None:  # the paper's law: the thin step, bit for bit
+        if self.stepping == "fast":
+            fl = (False, False, 1.0, math.inf, -1.0, mix.v, 0.0, -1.0) if self._fl is None \
+                else (True,) + self._fl
+            args = args[:27] + (self.fast_cfl, self.fast_uphill) + args[29:]
+            t, steps, status, where = drum_advance_fast(*args, *fl, self.P1, self.flowing)
+        elif self._fl is None:  # the paper's law: the thin step, bit for bit
             t, steps, status, where = drum_advance(*args)
         else:
             t, steps, status, where = drum_advance_flow(*args, *self._fl, self.P1,
@@ -436,9 +449,11 @@ class Drum(DrumCheckpoint):
         self.steps += steps
         self.wall_time += time.perf_counter() - start
         if status == BROKEN:
+            low = (f"fast_uphill (now {self.fast_uphill:g})" if self.stepping == "fast" else
+                   f"cfl (now {self.cfl:g}) or gamma_dt (now {self.gamma_dt:g})")
             raise SimulationError(f"the drum's state turned non-finite or negative in surface "
                                   f"cell {where} at t = {self.t:.6g} (step {self.steps}): lower "
-                                  f"cfl (now {self.cfl:g}) or gamma_dt (now {self.gamma_dt:g})")
+                                  f"{low}")
         return steps
 
     def run(self, rotations=None, until=None, output=None, every=None, progress=None,

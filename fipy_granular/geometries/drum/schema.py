@@ -14,10 +14,11 @@ from ...config.flow import FLOW, cell_state_names, check_flow, flow_from_config
 from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.run import check_run, run_keys
 from ...errors import ConfigError, ParameterError, quote
-from ...numerics.stepping import estimate_dt_drum, estimate_dt_drum_flow
+from ...numerics.stepping import DRUM_FAST_UPHILL, estimate_dt_drum, estimate_dt_drum_flow
 from ...physics.flow import FlowLaw
 
-__all__ = ["SCHEMA", "OPTIONAL", "resolve", "estimate", "build", "duration", "sizes"]
+__all__ = ["SCHEMA", "OPTIONAL", "STEPPING", "resolve", "estimate", "build", "duration",
+           "sizes"]
 
 #: the [drum] keys: key -> (type, default, unit and meaning[, unit kind])
 DRUM = {
@@ -32,14 +33,27 @@ DRUM = {
     "initial": (float, 0.5, "phi_1 of the bed at t = 0, in [0, 1]"),
 }
 
-#: the drum's [run]: rotations, and the shared keys of the reference stepping
+#: the drum's stepping keys and their defaults; a config naming none of them resolves
+#: without them (the reference stepping, and the hash a drum config always had)
+STEPPING = {"stepping": "reference", "fast_cfl": 1.0, "fast_uphill": DRUM_FAST_UPHILL}
+
+#: the drum's [run]: rotations, and the shared keys of the two steppings
 RUN = {"rotations": (float, 5.0, "rotations of the drum to run (from t = 0), in (0, 1e5]"),
        **run_keys("duration", "frames", "vtk", "pictures", "checkpoint_seconds", "cfl",
-                  "gamma_dt",
+                  "gamma_dt", "stepping", "fast_cfl", "fast_uphill",
                   duration=(float, None, "1/gamma: simulated time to run (overrides "
                                          "rotations)", "time"),
-                  cfl=(float, 0.2, "convection CFL number v dt/ds, in (0, 0.5]"),
-                  gamma_dt=(float, 0.1, "largest gamma dt, in (0, 0.5]"))}
+                  cfl=(float, 0.2, "reference stepping: convection CFL number v dt/ds, in "
+                                   "(0, 0.5]"),
+                  gamma_dt=(float, 0.1, "reference stepping: largest gamma dt, in (0, 0.5]"),
+                  stepping=(str, None, "'reference' (the default: the explicit scheme, cfl "
+                                       "and gamma_dt) or 'fast' (the exchange integrated "
+                                       "exactly over a step: fast_cfl and fast_uphill)"),
+                  fast_cfl=(float, None, "fast stepping: outflow CFL number v n dt/ds, in "
+                                         "(0, 1] (default 1)"),
+                  fast_uphill=(float, None, "fast stepping: uphill CFL number gamma R "
+                                            "cos^2(theta) dt/ds, in (0, 1] (default "
+                                            f"{DRUM_FAST_UPHILL:g}, half the silo's)"))}
 
 #: the sections of a drum config; ``[flow]`` (the flow law) is optional
 SCHEMA = {"mixture": MIXTURE, "drum": DRUM, "run": RUN, "flow": FLOW}
@@ -84,6 +98,7 @@ def estimate(cfg):
     d, r = cfg["drum"], cfg["run"]
     ds = 2 * d["radius"] / out["n"]
     law = _flow_law(cfg).with_shear(1.0)
+    r = {**STEPPING, **r}
     if law.thick:
         dt = estimate_dt_drum_flow(ds, d["omega"], d["radius"], out["n_phi"], r,
                                    law.shear_rate)
@@ -96,6 +111,11 @@ def estimate(cfg):
 def resolve(cfg, base_dir=None):
     """Check every value of a drum config, its memory and its steps."""
     d, r = cfg["drum"], cfg["run"]
+    if all(r.get(k) is None for k in STEPPING):  # none given: none kept (the old hash)
+        for k in STEPPING:
+            r.pop(k, None)
+    else:
+        r.update({k: v for k, v in STEPPING.items() if r.get(k) is None})
     checks = [("drum.radius", 4 < d["radius"] <= 1e4, "must lie in (4, 1e4] grain sizes"),
               ("drum.fill", 0.05 <= d["fill"] <= 0.95, "must lie in [0.05, 0.95]"),
               ("drum.omega", 0 < d["omega"] <= 1.0, "must lie in (0, 1] (units of gamma; a "
@@ -143,5 +163,6 @@ def build(cfg):
     model = Drum(mix, d["radius"] * length, fill=d["fill"], omega=d["omega"] * g, n=d["n"],
                  surface_layer=None if d["surface_layer"] is None else d["surface_layer"] * length,
                  initial=d["initial"], cfl=r["cfl"], gamma_dt=r["gamma_dt"],
-                 flow=_flow_law(cfg, length, g, mix.v))
+                 flow=_flow_law(cfg, length, g, mix.v),
+                 **{k: r.get(k, v) for k, v in STEPPING.items()})
     return model, dict(until=duration(cfg) / g, grain_size=length, gamma=g)
