@@ -29,10 +29,10 @@ The frame and the discretisation are in docs/model.md, section 5.3; in short:
   steeper than ``slide_angle`` over its lower neighbour sets half its excess rolling.
 
 A flow law other than the paper's (docs/model.md, section 6.10.4) runs
-:func:`~.kernels_flow.drum_advance_flow`, ``stepping="fast"`` (any law; docs/model.md, section
-5.3) :func:`~.kernels_fast.drum_advance_fast`.  The step: :func:`~fipy_granular.numerics.stepping.stable_dt`
-(fast: :func:`~fipy_granular.numerics.stepping.drum_fast_dt`) with the drum's limits
-(:func:`~fipy_granular.numerics.stepping.drum_limit`), landing exactly on ``t_end``.
+:func:`~.kernels_flow.drum_advance_flow`, ``stepping="fast"`` (any law; section 5.3)
+:func:`~.kernels_fast.drum_advance_fast`.  The step: ``stable_dt`` (fast: ``drum_fast_dt``)
+with the drum's limits (``drum_limit``; :mod:`fipy_granular.numerics.stepping`), landing
+exactly on ``t_end``.
 """
 
 import math
