@@ -214,3 +214,26 @@ def test_bad_stepping_parameters(bad):
         Drum(SAME, 10.0, n=40, **bad)
     name = next(iter(bad))
     assert str(info.value).startswith(name) and "\n" not in str(info.value)
+
+
+def test_the_fast_crossing_moves_the_reference_volumes():
+    """_cross_fast (angles reduced by floor, each cell's part inside the bed from the sweep)
+    against the reference step's _cross_chord on the same state and sweep: the same volumes
+    to round-off, each species' total to round-off."""
+    from fipy_granular.geometries.drum.kernels_fast import _cross_fast
+    from fipy_granular.geometries.drum.kernels_flow import _cross_chord
+    d = Drum(fg.presets.complete_segregation(), 16.0, n=64, omega=0.012)
+    d.advance(1.3 * d.period)  # a segregated bed, a rotation that is no multiple of dphi
+    a, b = d.copy(), d.copy()
+    for dt in (0.05, 0.4, 2.5):  # sweeps of 0.02 to 0.96 of a sector
+        for m, cross in ((a, _cross_chord), (b, _cross_fast)):
+            cross(m.vol1, m.vol2, m.sub1, m.sub2, m.lay1, m.lay2, m.R1, m.R2, m.a0,
+                  m.cell_area, *m._up, *m._dn, m.ds, m.omega * m.t, m.omega * (m.t + dt))
+            m.t += dt
+    moved = np.abs(d.vol1 - a.vol1).max()
+    assert moved > 0.01 * d.cell_area.max()  # the crossing did move grains
+    for key in ("vol1", "vol2", "sub1", "sub2", "lay1", "lay2", "R1", "R2"):
+        np.testing.assert_allclose(getattr(b, key), getattr(a, key), rtol=0,
+                                   atol=1e-12 * d.cell_area.max(), err_msg=key)
+    for x, y in zip(a.totals(), b.totals()):
+        assert x == pytest.approx(y, rel=1e-13)
