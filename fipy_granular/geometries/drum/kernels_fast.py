@@ -169,13 +169,13 @@ def drum_advance_fast(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2,
     while t < t_end and steps < max_steps:
         # ---- angle (Rouy-Tourin upwinded on the chord), composition
         hmax = 0.0
+        af[0] = beta
+        af[n] = beta
         for k in range(n):
             h[k] = (sub1[k] + sub2[k] + lay1[k] + lay2[k]) * inv_ds
             hmax = max(hmax, h[k])
-        af[0] = beta
-        af[n] = beta
-        for k in range(1, n):
-            af[k] = beta + math.atan((h[k] - h[k - 1]) * inv_ds)
+            if k > 0:
+                af[k] = beta + math.atan((h[k] - h[k - 1]) * inv_ds)
         for k in range(n):
             theta[k] = max(af[k], -af[k + 1], 0.0)
             s = lay1[k] + lay2[k]
@@ -264,11 +264,10 @@ def drum_advance_fast(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2,
                 if R1[k] < before[k]:
                     P1[k] *= max(R1[k], 0.0) / before[k]
             percolation_relax(R1, R2, P1, speed, dt)
-        for k in range(n):
-            _normalise(k, lay1, lay2, sub1, sub2, layer_volume)
         t = t_new
         steps += 1
         for k in range(n):
+            _normalise(k, lay1, lay2, sub1, sub2, layer_volume)
             if not (math.isfinite(R1[k]) and math.isfinite(R2[k]) and R1[k] >= -1e-12
                     and R2[k] >= -1e-12 and math.isfinite(sub1[k] + sub2[k] + lay1[k]
                                                           + lay2[k])):
