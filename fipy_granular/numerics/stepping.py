@@ -31,12 +31,11 @@ from ..errors import ParameterError, check_positive, quote
 
 __all__ = ["OK", "PAUSED", "FULL", "BROKEN", "THETA_MAX", "MARGIN", "MEAN_STEP", "land_on",
            "end_step", "reference_limit", "stable_dt", "slab_fast_limit", "fast_dt",
-           "ring_fast_limit", "fast_dt_rings", "drum_limit", "nominal_cos2",
-           "estimate_dt_slab", "estimate_dt_rings", "estimate_dt_drum", "check_reference",
-           "check_stepping", "STEPPINGS", "MAX_STEPS", "flow_speeds", "pour_speed",
-           "flow_fast_dt", "flow_stable_dt", "flow_fast_dt_rings", "estimate_dt_rings_flow",
-           "drum_floor_speed", "estimate_dt_drum_flow", "drum_fast_dt", "DRUM_FAST_UPHILL",
-           "DRUM_MEAN_STEP"]
+           "ring_fast_limit", "fast_dt_rings", "drum_limit", "nominal_cos2", "estimate_dt_slab",
+           "estimate_dt_rings", "estimate_dt_drum", "check_reference", "check_stepping",
+           "STEPPINGS", "MAX_STEPS", "flow_speeds", "pour_speed", "flow_fast_dt",
+           "flow_stable_dt", "flow_fast_dt_rings", "estimate_dt_rings_flow", "drum_floor_speed",
+           "estimate_dt_drum_flow", "drum_fast_dt", "DRUM_FAST_UPHILL", "DRUM_MEAN_STEP"]
 
 #: status of a compiled loop: reached t_end, paused (max_steps), deposit overflowed, broken state
 OK, PAUSED, FULL, BROKEN = 0, 1, 2, 3
@@ -47,8 +46,7 @@ MARGIN = 1e-6
 #: mean step of a fill over the limit at the pour point (peaks of the surface halve some
 #: steps; measured mean steps 0.66-0.91 of the limit): the estimates' factor
 MEAN_STEP = 0.75
-#: the most steps a model's count may hold (a checkpoint with more is refused: an int64
-#: with room to count on)
+#: the most steps a model's count may hold (more is refused: an int64 with room to count on)
 MAX_STEPS = 2**62
 #: the steppings a model accepts
 STEPPINGS = ("fast", "reference")

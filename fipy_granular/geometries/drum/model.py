@@ -24,8 +24,7 @@ The frame and the discretisation are in docs/model.md, section 5.3; in short:
 - **the rolling layer**: the silo's scheme (downhill convection at v, the exchange of
   eqs. canonical, M, xi with the Rouy-Tourin upwinded angle, settled with the store);
   grains reaching the lower end stop there;
-- **start and slides**: the rolling layer starts as the steady thin flow ``R = Omega (c^2
-  - s^2) / (2 v)`` taken from the store (the exchange is proportional to R); a column
+- **start and slides**: the rolling layer starts steady, taken from the store; a column
   steeper than ``slide_angle`` over its lower neighbour sets half its excess rolling.
 
 A flow law other than the paper's (docs/model.md, section 6.10.4) runs
@@ -97,10 +96,9 @@ class Drum(DrumCheckpoint):
     cfl, gamma_dt : float
         Step control as in :class:`~fipy_granular.geometries.silo.model.Silo`.
     stepping : {"reference", "fast"}
-        ``"reference"`` (the default, the explicit scheme as it was) or ``"fast"``: the
-        exchange integrated over a step, steps limited by ``fast_cfl`` and
-        ``fast_uphill`` (both in (0, 1]; the drum's ``fast_uphill`` defaults to 0.4, half
-        the silo's: docs/model.md, section 5.3, "Fast stepping").
+        ``"reference"`` (the default) or ``"fast"``: the exchange integrated over a step,
+        limited by ``fast_cfl`` and ``fast_uphill`` (in (0, 1]; ``fast_uphill`` 0.4 by
+        default, half the silo's: docs/model.md, section 5.3, "Fast stepping").
     flow : FlowLaw, optional
         The flow law (:class:`fipy_granular.physics.flow.FlowLaw`), or its keywords
         ``law``, ``exchange_depth``, ``shear_rate``, ``stop_angle`` (docs/model.md,
@@ -191,9 +189,8 @@ class Drum(DrumCheckpoint):
         self.lay2 = lay - self.lay1
         self.sub1 = phi_store * (tot - lay)
         self.sub2 = (tot - lay) - self.sub1
-        # the rolling layer starts as the steady thin flow, R = Omega (c^2 - s^2) / (2 v),
-        # taken from the store (the canonical exchange is proportional to R: a bed at
-        # rest with R = 0 would never start flowing)
+        # the rolling layer starts as the steady flow (_steady_layer), taken from the store
+        # (the exchange is proportional to R: a bed with R = 0 would never start flowing)
         R0 = np.minimum(self._steady_layer(), 0.9 * h0)
         self.R1 = R0 * phi_store
         self.R2 = R0 - self.R1
@@ -201,9 +198,7 @@ class Drum(DrumCheckpoint):
         frac = take / (self.sub1 + self.sub2 + self.lay1 + self.lay2)
         for arr in (self.sub1, self.sub2, self.lay1, self.lay2):
             arr *= 1.0 - frac
-        self.t = 0.0
-        self.steps = 0
-        self.wall_time = 0.0
+        self.t, self.steps, self.wall_time = 0.0, 0, 0.0
         self._initial_totals = self.totals()
         self._writers = {}
         self._fl = self._flow_params()
