@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from ...errors import ParameterError, check_positive, quote
-from .kinematic import KinematicField, conservative_fluxes
+from .kinematic import ImplicitMarch, KinematicField, conservative_fluxes
 
 __all__ = ["BEVERLOO_C_3D", "ring_areas", "outlet_fluxes_3d", "cylindrical_field",
            "point_outlet_solution_3d", "bessel_series_solution", "beverloo_rate_3d"]
@@ -68,26 +68,21 @@ def cylindrical_field(nr, dr, ny, dy, b, radius, rate):
     DiffusionTerm(coeff=B)`` on a ``CylindricalGrid1D`` (the axis and the
     wall closed), one implicit step ``dy`` per horizontal face of the
     deposit, from the floor's top hat (:func:`outlet_fluxes_3d` over the
-    rings' areas).  Returns a :class:`~.kinematic.KinematicField` whose
+    rings' areas); FiPy's matrix built and factorised once
+    (:class:`~.kinematic.ImplicitMarch`).  Returns a :class:`~.kinematic.KinematicField` whose
     ``W`` (downward, through the rings' horizontal faces) and ``U`` (radial,
     outwards, through the cylindrical faces) are volume fluxes, divergence
     free to round-off; ``dx`` is dr.
     """
-    from fipy import CellVariable, CylindricalGrid1D, DiffusionTerm, LinearLUSolver, \
-        TransientTerm
+    from fipy import CylindricalGrid1D
     b = check_positive("kinematic_b", b)
     areas = ring_areas(nr, dr)
     W0 = outlet_fluxes_3d(nr, dr, radius, rate)
-    mesh = CylindricalGrid1D(nr=nr, dr=dr)
-    var = CellVariable(mesh=mesh, value=W0 / areas, hasOld=True)
-    eq = TransientTerm() == DiffusionTerm(coeff=b)
-    solver = LinearLUSolver(tolerance=0.0, criterion="unscaled", iterations=1)
+    march = ImplicitMarch(CylindricalGrid1D(nr=nr, dr=dr), b, dy)
     v_faces = np.empty((ny + 1, nr))
     v_faces[0] = W0 / areas
     for j in range(1, ny + 1):
-        var.updateOld()
-        eq.solve(var=var, dt=dy, solver=solver)
-        v_faces[j] = np.asarray(var.value)
+        v_faces[j] = march.step(v_faces[j - 1])
     W, U = conservative_fluxes(v_faces, areas, W0)
     field = KinematicField(v_faces, W, U, rate, b, 2 * radius, 0.0, dr, dy)
     # the radial speed at the cell centres: the flux over the cylindrical faces' area

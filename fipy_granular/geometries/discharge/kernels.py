@@ -37,7 +37,8 @@ import math
 
 from ..._jit import njit
 
-__all__ = ["LIMITERS", "stable_dt", "sweep", "slide", "outlet_composition",
+__all__ = ["LIMITERS", "stable_dt", "sweep", "slide", "outlet_composition", "occupied_rows",
+           "column_sums",
            "OK", "PAUSED", "BROKEN", "EMPTY_FRACTION"]
 
 #: the flux limiters: name -> code of :func:`_psi`
@@ -98,20 +99,67 @@ def _face_pair(ru, rd, ruu, pu, pd, puu, flux, dt, a_up, kind):
 
 
 @njit(cache=True)
-def _cell_values(m1, m2, a, rho, phi):
-    ny, nx = m1.shape
-    for j in range(ny):
+def _row_holds(m1, m2, j):
+    """Whether row j holds anything (a volume other than exactly 0)."""
+    for i in range(m1.shape[1]):
+        if m1[j, i] != 0.0 or m2[j, i] != 0.0:
+            return True
+    return False
+
+
+@njit(cache=True)
+def occupied_rows(m1, m2, lim):
+    """Bring ``lim[0]`` to the number of rows holding anything: every row from it up holds
+    exactly 0 (the rows the step's loops visit, docs/model.md, section 5.4); returns it.
+
+    ``lim[0]`` comes in as the bound before the latest change; what a step
+    adds above it (a push onto a column's top, the advection's one row)
+    lies in rows contiguous with it, so scanning up from it while a row
+    holds something, then down while the row below holds nothing, is exact.
+    """
+    ny = m1.shape[0]
+    j = min(max(lim[0], 0), ny)
+    while j < ny and _row_holds(m1, m2, j):
+        j += 1
+    while j > 0 and not _row_holds(m1, m2, j - 1):
+        j -= 1
+    lim[0] = j
+    return j
+
+
+@njit(cache=True)
+def column_sums(m1, m2, nrow, s):
+    """``s_i = sum_j (m_1 + m_2)_{ji}`` over the rows below ``nrow`` (those above hold
+    nothing), row by row: each column summed from the floor up, in the order a column loop
+    takes, so the sums are those of the whole column exactly."""
+    nx = m1.shape[1]
+    for i in range(nx):
+        s[i] = 0.0
+    for j in range(nrow):
+        for i in range(nx):
+            s[i] += m1[j, i] + m2[j, i]
+
+
+@njit(cache=True)
+def _cell_values(m1, m2, a, rho, phi, nrow):
+    nx = m1.shape[1]
+    for j in range(nrow):
         for i in range(nx):
             tot = m1[j, i] + m2[j, i]
+            if tot == 0.0:  # the common empty cell: what the lines below give it
+                rho[j, i] = 0.0
+                phi[j, i] = -1.0
+                continue
             rho[j, i] = tot / a[j, i] if a[j, i] != 0.0 else 0.0  # 0: below a floor
             phi[j, i] = m1[j, i] / tot if tot > _TINY * a[j, i] else -1.0
 
 
 @njit(cache=True)
-def _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1):
-    ny, nx = m1.shape
-    _cell_values(m1, m2, a, rho, phi)
-    for j in range(ny):
+def _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1, nrow):
+    """The horizontal sweep of the rows below ``nrow`` (those above hold nothing)."""
+    nx = m1.shape[1]
+    _cell_values(m1, m2, a, rho, phi, nrow)
+    for j in range(nrow):
         g[j, 0] = 0.0
         g1[j, 0] = 0.0
         g[j, nx] = 0.0
@@ -126,6 +174,10 @@ def _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1):
                 up, dn, uu = i - 1, i, max(i - 2, 0)
             else:
                 up, dn, uu = i, i - 1, min(i + 1, nx - 1)
+            if phi[j, up] < 0.0:  # an empty upwind cell carries nothing (_face_pair's 0, 0)
+                g[j, i] = F * dt * 0.0
+                g1[j, i] = 0.0 * g[j, i]
+                continue
             rf, pf = _face_pair(rho[j, up], rho[j, dn], rho[j, uu], phi[j, up], phi[j, dn],
                                 phi[j, uu], F, dt, a[j, up], kind)
             ft = F * dt * rf
@@ -140,25 +192,27 @@ def _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1):
 
 
 @njit(cache=True)
-def _sweep_y(m1, m2, a, W, dt, kind, rho, phi, g, g1, out, krow):
+def _sweep_y(m1, m2, a, W, dt, kind, rho, phi, g, g1, out, krow, nrow):
     """The vertical sweep; ``g[j]`` is the downward flux through face j (row j to j - 1).
 
     Column i's floor is its face ``krow[i]`` (0: the grid's floor; the rows
-    beneath are solid): what crosses it leaves the silo.
+    beneath are solid): what crosses it leaves the silo.  Only the rows
+    below ``nrow`` are visited: those above hold nothing, and the face
+    ``nrow`` between two empty rows carries nothing.
     """
-    ny, nx = m1.shape
-    _cell_values(m1, m2, a, rho, phi)
+    nx = m1.shape[1]
+    _cell_values(m1, m2, a, rho, phi, nrow)
     for i in range(nx):  # the floor: first order, out of the silo
         k = krow[i]
-        ft = W[k, i] * dt * rho[k, i] if W[k, i] > 0.0 else 0.0
+        ft = W[k, i] * dt * rho[k, i] if W[k, i] > 0.0 and k < nrow else 0.0
         g[k, i] = ft
         g1[k, i] = ft * phi[k, i] if ft > 0.0 else 0.0
         for jj in range(k):  # below the floor
             g[jj, i] = 0.0
             g1[jj, i] = 0.0
-        g[ny, i] = 0.0  # nothing enters through the top
-        g1[ny, i] = 0.0
-    for j in range(1, ny):
+        g[nrow, i] = 0.0  # nothing enters through the top (or from the empty rows above)
+        g1[nrow, i] = 0.0
+    for j in range(1, nrow):
         for i in range(nx):
             if j <= krow[i]:
                 continue
@@ -169,19 +223,23 @@ def _sweep_y(m1, m2, a, W, dt, kind, rho, phi, g, g1, out, krow):
                 continue
             if F > 0.0:
                 up, dn = j, j - 1
-                if j + 1 < ny:
+                if j + 1 < nrow:
                     ruu, puu = rho[j + 1, i], phi[j + 1, i]
-                else:  # above the top row: empty
+                else:  # above the rows visited (or the top row): empty
                     ruu, puu = 0.0, -1.0
             else:
                 up, dn = j - 1, j
                 ruu, puu = rho[max(j - 2, 0), i], phi[max(j - 2, 0), i]
+            if phi[up, i] < 0.0:  # an empty upwind cell carries nothing (_face_pair's 0, 0)
+                g[j, i] = F * dt * 0.0
+                g1[j, i] = 0.0 * g[j, i]
+                continue
             rf, pf = _face_pair(rho[up, i], rho[dn, i], ruu, phi[up, i], phi[dn, i], puu,
                                 F, dt, a[up, i], kind)
             ft = F * dt * rf
             g[j, i] = ft
             g1[j, i] = ft * pf
-    for j in range(ny):
+    for j in range(nrow):
         for i in range(nx):
             if j < krow[i]:
                 continue
@@ -219,13 +277,13 @@ def stable_dt(U, W, cap, cfl):
 
 
 @njit(cache=True)
-def _pull_top(m1, m2, i, volume):
-    """Take ``volume`` from the top of column i (the cells' own composition)."""
-    ny = m1.shape[0]
+def _pull_top(m1, m2, i, volume, lim):
+    """Take ``volume`` from the top of column i (the cells' own composition); the rows from
+    ``lim[0]`` up hold nothing (:func:`occupied_rows`)."""
     r1 = 0.0
     r2 = 0.0
     rem = volume
-    for j in range(ny - 1, -1, -1):
+    for j in range(lim[0] - 1, -1, -1):
         if rem <= 0.0:
             break
         c = m1[j, i] + m2[j, i]
@@ -250,10 +308,11 @@ def _pull_top(m1, m2, i, volume):
 
 
 @njit(cache=True)
-def _push_top(m1, m2, cap, i, a1, a2):
-    """Lay ``(a1, a2)`` on column i from its top occupied cell up; returns what did not fit."""
+def _push_top(m1, m2, cap, i, a1, a2, lim):
+    """Lay ``(a1, a2)`` on column i from its top occupied cell up; returns what did not fit.
+    The rows from ``lim[0]`` up hold nothing; ``lim[0]`` is raised past what is laid."""
     ny = m1.shape[0]
-    j = ny - 1
+    j = max(min(lim[0], ny) - 1, 0)
     while j > 0 and m1[j, i] + m2[j, i] <= 0.0:
         j -= 1
     total = a1 + a2
@@ -263,6 +322,7 @@ def _push_top(m1, m2, cap, i, a1, a2):
             if total <= room:
                 m1[j, i] += a1
                 m2[j, i] += a2
+                lim[0] = max(lim[0], j + 1)
                 return 0.0
             fr = room / total
             p1 = a1 * fr
@@ -271,31 +331,32 @@ def _push_top(m1, m2, cap, i, a1, a2):
             a1 -= p1
             a2 -= room - p1
             total = a1 + a2
+            lim[0] = max(lim[0], j + 1)
         j += 1
     return total
 
 
 @njit(cache=True, inline="always")
-def _slide_face(m1, m2, cap, dx, tan_repose, tol, h, i):
+def _slide_face(m1, m2, cap, dx, tan_repose, tol, h, i, lim):
     """Bring face i (columns i - 1, i) to the repose slope if it is steeper by more than tol."""
     diff = h[i] - h[i - 1]
     excess = abs(diff) - dx * tan_repose
     if excess <= tol:
         return False
     donor, receiver = (i, i - 1) if diff > 0.0 else (i - 1, i)
-    r1, r2 = _pull_top(m1, m2, donor, 0.5 * excess * dx)
-    rest = _push_top(m1, m2, cap, receiver, r1, r2)
+    r1, r2 = _pull_top(m1, m2, donor, 0.5 * excess * dx, lim)
+    rest = _push_top(m1, m2, cap, receiver, r1, r2, lim)
     moved = r1 + r2 - rest
     if rest > 0.0:  # no room (the silo full to its top): back where it came from
         fr = rest / (r1 + r2)
-        _push_top(m1, m2, cap, donor, r1 * fr, r2 * fr)
+        _push_top(m1, m2, cap, donor, r1 * fr, r2 * fr, lim)
     h[donor] -= moved / dx
     h[receiver] += moved / dx
     return moved > 0.0
 
 
 @njit(cache=True)
-def slide(m1, m2, cap, dx, tan_repose, tol, max_passes, h, base):
+def slide(m1, m2, cap, dx, tan_repose, tol, max_passes, h, base, lim):
     """Let the top surface slide down to the repose angle where it is steeper; returns passes.
 
     ``h_i = sum_j (m_1 + m_2)_{ji} / dx``.  Where ``|h_i - h_{i-1}|``
@@ -305,23 +366,22 @@ def slide(m1, m2, cap, dx, tan_repose, tol, max_passes, h, base):
     face to the repose slope).  The faces are swept forwards, then
     backwards, until no face is steeper (or ``max_passes`` sweeps), so a
     slope of any length relaxes within the step.  Conservative per species.
-    ``base`` is the floor's height under each column (0 on a flat floor).
+    ``base`` is the floor's height under each column (0 on a flat floor); the
+    rows from ``lim[0]`` up hold nothing (:func:`occupied_rows`).
     """
-    ny, nx = m1.shape
+    nx = m1.shape[1]
+    column_sums(m1, m2, lim[0], h)
     for i in range(nx):
-        s = 0.0
-        for j in range(ny):
-            s += m1[j, i] + m2[j, i]
-        h[i] = s / dx + base[i]
+        h[i] = h[i] / dx + base[i]
     passes = 0
     while passes < max_passes:
         moved = False
         if passes % 2 == 0:
             for i in range(1, nx):
-                moved |= _slide_face(m1, m2, cap, dx, tan_repose, tol, h, i)
+                moved |= _slide_face(m1, m2, cap, dx, tan_repose, tol, h, i, lim)
         else:
             for i in range(nx - 1, 0, -1):
-                moved |= _slide_face(m1, m2, cap, dx, tan_repose, tol, h, i)
+                moved |= _slide_face(m1, m2, cap, dx, tan_repose, tol, h, i, lim)
         passes += 1
         if not moved:
             break
@@ -342,25 +402,31 @@ def outlet_composition(m1, m2, W, krow):
 
 
 @njit(cache=True)
-def sweep(m1, m2, cap, U, W, dt, odd, kind, a, rho, phi, g, g1, out, krow):
+def sweep(m1, m2, cap, U, W, dt, odd, kind, a, rho, phi, g, g1, out, krow, lim):
     """The advection of one step (x then y; y then x when ``odd``), what leaves into ``out``.
 
     ``a`` (the pseudo-volume), ``rho``, ``phi``, ``g``, ``g1`` are scratch.
+    The rows from ``lim[0]`` up hold nothing (:func:`occupied_rows`): the
+    sweeps visit the rows below it and one more (what a face may carry up);
+    what the rows above would compute is exactly nothing.  ``lim`` is
+    brought up to date after.
     """
     ny, nx = m1.shape
-    for j in range(ny):
+    nrow = min(lim[0] + 1, ny)
+    for j in range(nrow):
         for i in range(nx):
             a[j, i] = cap[j, i]
     if not odd:
-        _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1)
-        _sweep_y(m1, m2, a, W, dt, kind, rho, phi, g, g1, out, krow)
+        _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1, nrow)
+        _sweep_y(m1, m2, a, W, dt, kind, rho, phi, g, g1, out, krow, nrow)
     else:
-        _sweep_y(m1, m2, a, W, dt, kind, rho, phi, g, g1, out, krow)
-        _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1)
+        _sweep_y(m1, m2, a, W, dt, kind, rho, phi, g, g1, out, krow, nrow)
+        _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1, nrow)
+    occupied_rows(m1, m2, lim)
 
 
 @njit(cache=True, inline="always")
-def _slide_face_rings(m1, m2, cap, dr, area, tan_repose, tol, h, i):
+def _slide_face_rings(m1, m2, cap, dr, area, tan_repose, tol, h, i, lim):
     """:func:`_slide_face` on rings of areas ``area``: the volume that brings face i to the
     repose slope is ``excess / (1/A_donor + 1/A_receiver)``."""
     diff = h[i] - h[i - 1]
@@ -368,35 +434,34 @@ def _slide_face_rings(m1, m2, cap, dr, area, tan_repose, tol, h, i):
     if excess <= tol:
         return False
     donor, receiver = (i, i - 1) if diff > 0.0 else (i - 1, i)
-    r1, r2 = _pull_top(m1, m2, donor, excess / (1.0 / area[donor] + 1.0 / area[receiver]))
-    rest = _push_top(m1, m2, cap, receiver, r1, r2)
+    r1, r2 = _pull_top(m1, m2, donor, excess / (1.0 / area[donor] + 1.0 / area[receiver]),
+                       lim)
+    rest = _push_top(m1, m2, cap, receiver, r1, r2, lim)
     moved = r1 + r2 - rest
     if rest > 0.0:
         fr = rest / (r1 + r2)
-        _push_top(m1, m2, cap, donor, r1 * fr, r2 * fr)
+        _push_top(m1, m2, cap, donor, r1 * fr, r2 * fr, lim)
     h[donor] -= moved / area[donor]
     h[receiver] += moved / area[receiver]
     return moved > 0.0
 
 
 @njit(cache=True)
-def slide_rings(m1, m2, cap, dr, area, tan_repose, tol, max_passes, h):
+def slide_rings(m1, m2, cap, dr, area, tan_repose, tol, max_passes, h, lim):
     """:func:`slide` of a cylinder's rings: ``h_i = sum_j (m_1 + m_2)_{ji} / A_i``."""
-    ny, nx = m1.shape
+    nx = m1.shape[1]
+    column_sums(m1, m2, lim[0], h)
     for i in range(nx):
-        s = 0.0
-        for j in range(ny):
-            s += m1[j, i] + m2[j, i]
-        h[i] = s / area[i]
+        h[i] = h[i] / area[i]
     passes = 0
     while passes < max_passes:
         moved = False
         if passes % 2 == 0:
             for i in range(1, nx):
-                moved |= _slide_face_rings(m1, m2, cap, dr, area, tan_repose, tol, h, i)
+                moved |= _slide_face_rings(m1, m2, cap, dr, area, tan_repose, tol, h, i, lim)
         else:
             for i in range(nx - 1, 0, -1):
-                moved |= _slide_face_rings(m1, m2, cap, dr, area, tan_repose, tol, h, i)
+                moved |= _slide_face_rings(m1, m2, cap, dr, area, tan_repose, tol, h, i, lim)
         passes += 1
         if not moved:
             break

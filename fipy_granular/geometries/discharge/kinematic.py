@@ -45,7 +45,7 @@ from ...errors import ParameterError, check_positive, quote
 __all__ = ["BEVERLOO_C", "BEVERLOO_K", "KINEMATIC_B", "beverloo_rate", "outlet_fluxes",
            "kinematic_field", "conservative_fluxes", "point_outlet_solution",
            "cosine_series_solution", "discrete_solution", "bottom_rows", "streamline_time",
-           "KinematicField", "floored_field", "open_intervals"]
+           "KinematicField", "floored_field", "open_intervals", "ImplicitMarch"]
 
 #: slot-orifice discharge coefficient C of the 2-D Beverloo law (bulk volume per unit
 #: thickness, Q = C sqrt(g) (D - k d)^{3/2}): the value quoted for slots in the review of
@@ -169,30 +169,86 @@ def kinematic_field(nx, dx, ny, dy, b, centre, width, rate):
     columns (FiPy's exterior faces carry no flux: the walls), the height as
     time: from the floor's top hat (:func:`outlet_fluxes`, divided by dx)
     each horizontal face ``j`` is one implicit step ``dy`` from face
-    ``j - 1``.  The terms are built once; ``LinearLUSolver(tolerance=0,
-    criterion="unscaled", iterations=1)`` solves every step (FiPy's default
-    criterion can accept the old values).  The fluxes are then made exactly
-    conservative (:func:`conservative_fluxes`).
+    ``j - 1``.  The step's coefficients do not change from row to row, so
+    FiPy builds its matrix once and one LU factorisation solves every row
+    (:class:`ImplicitMarch`: FiPy's own solve, bit for bit).  The fluxes are then made exactly conservative
+    (:func:`conservative_fluxes`).
 
     Returns
     -------
     KinematicField
     """
-    from fipy import CellVariable, DiffusionTerm, Grid1D, LinearLUSolver, TransientTerm
+    from fipy import Grid1D
     b = check_positive("kinematic_b", b)
     W0 = outlet_fluxes(nx, dx, centre, width, rate)
-    mesh = Grid1D(nx=nx, dx=dx)
-    var = CellVariable(mesh=mesh, value=W0 / dx, hasOld=True)
-    eq = TransientTerm() == DiffusionTerm(coeff=b)
-    solver = LinearLUSolver(tolerance=0.0, criterion="unscaled", iterations=1)
+    march = ImplicitMarch(Grid1D(nx=nx, dx=dx), b, dy)
     v_faces = np.empty((ny + 1, nx))
     v_faces[0] = W0 / dx
     for j in range(1, ny + 1):
-        var.updateOld()
-        eq.solve(var=var, dt=dy, solver=solver)
-        v_faces[j] = np.asarray(var.value)
+        v_faces[j] = march.step(v_faces[j - 1])
     W, U = conservative_fluxes(v_faces, dx, W0)
     return KinematicField(v_faces, W, U, rate, b, width, centre, dx, dy)
+
+
+class ImplicitMarch:
+    """One implicit Euler step of ``TransientTerm() == DiffusionTerm(coeff=B)`` on a FiPy
+    mesh: FiPy's matrix built once and factorised once (docs/model.md, section 5.4).
+
+    The kinematic model marches up the deposit's rows with one step ``dy``
+    a row and coefficients that never change, so every row's linear system
+    has the same matrix ``A`` (FiPy's, from the terms on ``mesh``) and the
+    right-hand side ``c * v_old`` (``c``: FiPy's right-hand side for
+    ``v_old = 1``, the cells' volumes over dy).  Each :meth:`step` does
+    the arithmetic of FiPy's ``LinearLUSolver(tolerance=0, criterion=
+    "unscaled", iterations=1)`` - the system scaled by its largest
+    diagonal, SuperLU with FiPy's options, one correction from the old
+    values ``x = x_old - LU^-1 (A x_old - b)`` - with the factorisation
+    done once instead of at every row: the same numbers, bit for bit
+    (tests/test_discharge_speed.py), at 0.05 s instead of 2.5 s for 200 rows
+    of 1000 columns.
+    """
+
+    def __init__(self, mesh, b, dt, _system=None):
+        if _system is None:
+            from fipy import CellVariable, DiffusionTerm, LinearLUSolver, TransientTerm
+            var = CellVariable(mesh=mesh, value=1.0, hasOld=True)
+            eq = TransientTerm() == DiffusionTerm(coeff=b)
+            eq.cacheMatrix()
+            eq.cacheRHSvector()
+            var.updateOld()
+            eq.sweep(var=var, dt=dt, solver=LinearLUSolver(tolerance=0.0, criterion="unscaled",
+                                                           iterations=1))
+            _system = (eq.matrix.matrix.tocsr(), np.array(eq.RHSvector, dtype=float))
+        #: FiPy's matrix and its right-hand side of ``v_old = 1``
+        self.matrix, self.rhs_scale = _system
+        self._factorise()
+
+    def _factorise(self):
+        from scipy.sparse.linalg import splu
+        maxdiag = max(np.abs(self.matrix.diagonal()))  # FiPy's LinearLUSolver, as it does
+        self._inv = 1 / maxdiag
+        self._scaled = self.matrix * self._inv
+        self._lu = splu(self._scaled.asformat("csc"), diag_pivot_thresh=maxdiag, relax=1,
+                        panel_size=10, permc_spec=3)
+
+    def step(self, old):
+        """The values one step ``dt`` on from ``old`` (an array of the mesh's cells)."""
+        x = np.array(old, dtype=float)
+        residual = self._scaled * x - (self.rhs_scale * x) * self._inv
+        return x - self._lu.solve(residual)
+
+    def run_of(self, n):
+        """The march of the first ``n`` cells of this uniform ``Grid1D`` as a mesh of their
+        own (both ends closed): FiPy's matrix cut to ``n`` rows, the last row's coupling to
+        cell ``n`` dropped from its diagonal (one cell: the transient coefficient alone), the
+        entries FiPy builds for such a mesh (checked bit for bit in
+        tests/test_discharge_speed.py), factorised once."""
+        a = self.matrix[:n, :n].tolil()
+        if n == 1:
+            a[0, 0] = self.rhs_scale[0]
+        elif n < self.matrix.shape[0]:
+            a[n - 1, n - 1] = self.matrix[n - 1, n - 1] + self.matrix[n - 1, n]
+        return ImplicitMarch(None, None, None, (a.tocsr(), self.rhs_scale[:n].copy()))
 
 
 def conservative_fluxes(v_faces, dx, W0):
@@ -350,16 +406,8 @@ def streamline_time(field, x, z, t_max=1e9, step=0.05):
 
 def open_intervals(is_open):
     """``[(lo, hi)]``: the runs of True in a row of cells (hi exclusive)."""
-    out, lo = [], None
-    for i, o in enumerate(is_open):
-        if o and lo is None:
-            lo = i
-        elif not o and lo is not None:
-            out.append((lo, i))
-            lo = None
-    if lo is not None:
-        out.append((lo, len(is_open)))
-    return out
+    edges = np.diff(np.concatenate(([0], np.asarray(is_open, dtype=np.int8), [0])))
+    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()))
 
 
 def floored_field(nx, dx, ny, dy, b, krow, centre, width, rate):
@@ -372,8 +420,10 @@ def floored_field(nx, dx, ny, dy, b, krow, centre, width, rate):
     :func:`kinematic_field` does, each row's open cells are diffused by one
     implicit step of ``dv/dz = B d^2v/dx^2`` on every run of open cells
     (FiPy's ``Grid1D`` of that run, its ends closed: the floor's flanks are
-    walls), a column joining the march at its floor face with its share of
-    the outlet (0 outside the outlet).  Every section thus carries what the
+    walls; FiPy's matrix of the whole row built once and cut to each run's
+    length, :meth:`ImplicitMarch.run_of`), a column joining the
+    march at its floor face with its share of the outlet (0 outside the
+    outlet).  Every section thus carries what the
     outlet's faces beneath it let out, and the fluxes are made divergence
     free per cell to round-off.
 
@@ -382,12 +432,12 @@ def floored_field(nx, dx, ny, dy, b, krow, centre, width, rate):
     KinematicField
         With ``krow`` kept; ``W`` 0 through solid faces, ``U`` 0 next to them.
     """
-    from fipy import CellVariable, DiffusionTerm, Grid1D, LinearLUSolver, TransientTerm
+    from fipy import Grid1D
     b = check_positive("kinematic_b", b)
     krow = np.asarray(krow, dtype=np.int64)
     W0 = outlet_fluxes(nx, dx, centre, width, rate)
-    solver = LinearLUSolver(tolerance=0.0, criterion="unscaled", iterations=1)
-    cache = {}
+    whole = ImplicitMarch(Grid1D(nx=nx, dx=dx), b, dy)
+    cache = {nx: whole}  # run length -> its march (one factorisation each)
     v = np.zeros((ny + 1, nx))
     v[0] = np.where(krow == 0, W0 / dx, 0.0)
     for j in range(1, ny + 1):
@@ -395,14 +445,8 @@ def floored_field(nx, dx, ny, dy, b, krow, centre, width, rate):
         for lo, hi in open_intervals(row_open):
             n = hi - lo
             if n not in cache:
-                mesh = Grid1D(nx=n, dx=dx)
-                var = CellVariable(mesh=mesh, value=0.0, hasOld=True)
-                cache[n] = (var, TransientTerm() == DiffusionTerm(coeff=b))
-            var, eq = cache[n]
-            var.setValue(v[j - 1, lo:hi])
-            var.updateOld()
-            eq.solve(var=var, dt=dy, solver=solver)
-            v[j, lo:hi] = np.asarray(var.value)
+                cache[n] = whole.run_of(n)
+            v[j, lo:hi] = cache[n].step(v[j - 1, lo:hi])
         starts = krow == j
         v[j, starts] = W0[starts] / dx
     W = v * dx

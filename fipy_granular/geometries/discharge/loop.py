@@ -18,7 +18,7 @@ import numpy as np
 from ..._jit import njit
 from ...numerics.stepping import land_on
 from .kernels import (BROKEN, EMPTY_FRACTION, OK, PAUSED, SLIDE_PASSES, SLIDE_TOLERANCE,
-                      outlet_composition, slide, slide_rings, sweep)
+                      occupied_rows, outlet_composition, slide, slide_rings, sweep)
 from .surface import seed_avalanches, surface_dt, surface_step
 from .surface_rings import seed_rings, surface_dt_rings, surface_step_rings
 
@@ -81,6 +81,8 @@ def advance_discharge(m1, m2, cap, U, W, dt_step, t, t_end, max_steps, step0, ou
     rings = area.shape[0] == nx
     face_area = 2.0 * np.pi * np.arange(nx + 1) * dx  # a cylinder's (per unit height)
     n_rec = records.shape[0] - 1
+    lim = np.full(1, ny, dtype=np.int64)  # the rows from lim[0] up hold exactly nothing
+    occupied_rows(m1, m2, lim)
     steps = 0
     while t < t_end and steps < max_steps:
         remaining = filled - out[0] - out[1]
@@ -88,41 +90,43 @@ def advance_discharge(m1, m2, cap, U, W, dt_step, t, t_end, max_steps, step0, ou
             dt = t_end - t
         elif flow and rings:
             seed_rings(m1, m2, dx, area, tan_repose, SLIDE_TOLERANCE * dx, SLIDE_PASSES, R1, R2,
-                       h, base)
+                       h, base, lim)
             dt = land_on(t, min(dt_step, surface_dt_rings(m1, m2, R1, R2, dx, sp[2], sp[3],
-                                                          small, h, base, face_area, area)),
+                                                          small, h, base, face_area, area,
+                                                          lim)),
                          t_end)
             bad = surface_step_rings(m1, m2, cap, R1, R2, dx, dt, table, sp[1], sp[2], small,
                                      sp[5], h, theta, ph, q1, q2, G1, G2, l1, l2, lt, colvol,
-                                     top, tsum, work, base, face_area, area)
+                                     top, tsum, work, base, face_area, area, lim)
             if bad >= 0:
                 return t, steps, BROKEN, ny * nx + bad
             sweep(m1, m2, cap, U, W, dt, (step0 + steps) % 2 == 1, kind, a, rho, phi, g, g1,
-                  out, krow)
+                  out, krow, lim)
         elif flow:
             seed_avalanches(m1, m2, dx, tan_repose, SLIDE_TOLERANCE * dx, SLIDE_PASSES, R1, R2,
-                            h, base)
+                            h, base, lim)
             dt = land_on(t, min(dt_step, surface_dt(m1, m2, R1, R2, dx, sp[2], sp[3], small,
-                                                    h, base)), t_end)
+                                                    h, base, lim)), t_end)
             bad = surface_step(m1, m2, cap, R1, R2, dx, dt, 0.0, table, sp[1], sp[2], small,
                                sp[5], h, theta, ph, q1, q2, G1, G2, l1, l2, lt, colvol, top,
-                               tsum, work, base)
+                               tsum, work, base, lim)
             if bad >= 0:
                 return t, steps, BROKEN, ny * nx + bad
             sweep(m1, m2, cap, U, W, dt, (step0 + steps) % 2 == 1, kind, a, rho, phi, g, g1,
-                  out, krow)
+                  out, krow, lim)
         else:
             dt = land_on(t, dt_step, t_end)
             sweep(m1, m2, cap, U, W, dt, (step0 + steps) % 2 == 1, kind, a, rho, phi, g, g1,
-                  out, krow)
+                  out, krow, lim)
             if tan_repose >= 0.0 and area.shape[0] == nx:  # a cylinder's rings
                 slide_rings(m1, m2, cap, dx, area, tan_repose, SLIDE_TOLERANCE * dx,
-                            SLIDE_PASSES, h)
+                            SLIDE_PASSES, h, lim)
             elif tan_repose >= 0.0:
-                slide(m1, m2, cap, dx, tan_repose, SLIDE_TOLERANCE * dx, SLIDE_PASSES, h, base)
+                slide(m1, m2, cap, dx, tan_repose, SLIDE_TOLERANCE * dx, SLIDE_PASSES, h, base,
+                      lim)
         t = t_end if t + dt >= t_end else t + dt
         steps += 1
-        for j in range(ny):
+        for j in range(lim[0]):  # the rows above hold exactly 0: nothing to check
             for i in range(nx):
                 v1 = m1[j, i]
                 v2 = m2[j, i]

@@ -42,7 +42,7 @@ from ..._jit import njit
 from ...numerics.deposit import exchange_all, surface_composition
 from ...numerics.kernel import downhill_angle, exact_exchange, update_surface
 from ...numerics.stepping import THETA_MAX, fast_dt
-from .kernels import _pull_top, _push_top
+from .kernels import _pull_top, _push_top, column_sums, occupied_rows
 
 __all__ = ["surface_step", "surface_dt", "seed_avalanches", "FAST_CFL", "FAST_UPHILL"]
 
@@ -51,23 +51,22 @@ FAST_CFL, FAST_UPHILL = 1.0, 0.8
 
 
 @njit(cache=True)
-def _heights(m1, m2, dx, h, base):
-    ny, nx = m1.shape
-    for i in range(nx):
-        s = 0.0
-        for j in range(ny):
-            s += m1[j, i] + m2[j, i]
-        h[i] = s / dx + base[i]
+def _heights(m1, m2, dx, h, base, lim):
+    """``h_i = sum_j (m_1 + m_2)_{ji} / dx + base_i`` (the rows from ``lim[0]`` up hold
+    nothing: :func:`~.kernels.column_sums`)."""
+    column_sums(m1, m2, lim[0], h)
+    for i in range(m1.shape[1]):
+        h[i] = h[i] / dx + base[i]
 
 
 @njit(cache=True)
-def seed_avalanches(m1, m2, dx, tan_start, tol, max_passes, R1, R2, h, base):
+def seed_avalanches(m1, m2, dx, tan_start, tol, max_passes, R1, R2, h, base, lim):
     """Step 1 of :func:`surface_step`: set rolling what stands steeper than ``tan_start``.
 
     Faces swept forwards then backwards until none is steeper by more than
     ``tol`` (or ``max_passes`` sweeps); returns the volume set rolling.
     """
-    _heights(m1, m2, dx, h, base)
+    _heights(m1, m2, dx, h, base, lim)
     nx = m1.shape[1]
     total = 0.0
     for p in range(max_passes):
@@ -79,7 +78,7 @@ def seed_avalanches(m1, m2, dx, tan_start, tol, max_passes, R1, R2, h, base):
             if excess <= tol:
                 continue
             donor = i if diff > 0.0 else i - 1
-            r1, r2 = _pull_top(m1, m2, donor, 0.5 * excess * dx)
+            r1, r2 = _pull_top(m1, m2, donor, 0.5 * excess * dx, lim)
             if r1 + r2 <= 0.0:
                 continue
             R1[donor] += r1 / dx
@@ -93,11 +92,12 @@ def seed_avalanches(m1, m2, dx, tan_start, tol, max_passes, R1, R2, h, base):
 
 
 @njit(cache=True)
-def surface_dt(m1, m2, R1, R2, dx, v, gamma, small_angle, h, base):
+def surface_dt(m1, m2, R1, R2, dx, v, gamma, small_angle, h, base, lim):
     """The surface flow's step limit (:func:`~fipy_granular.numerics.stepping.fast_dt` with
     the fill's default controls) on the current top surface; inf when nothing rolls.
-    ``base``: the floor's height under each column."""
-    _heights(m1, m2, dx, h, base)
+    ``base``: the floor's height under each column; the rows from ``lim[0]`` up hold
+    nothing."""
+    _heights(m1, m2, dx, h, base, lim)
     rolling = False
     for i in range(R1.shape[0]):
         if R1[i] + R2[i] > 0.0:
@@ -111,40 +111,42 @@ def surface_dt(m1, m2, R1, R2, dx, v, gamma, small_angle, h, base):
 @njit(cache=True)
 def surface_step(m1, m2, cap, R1, R2, dx, dt, t, table, lam, v, small_angle, layer_volume,
                  h, theta, phi1, q1, q2, G1, G2, layer1, layer2, layert, colvol, top, tsum,
-                 work, base):
+                 work, base, lim):
     """Steps 2-4 of the module's step over ``dt`` (the seed, step 1, comes first).
 
     ``m_a`` (ny, nx) the cells' volumes, ``R_a`` (nx,) the rolling layers;
-    the rest is scratch.  Returns the column that overflowed the silo's top
-    (-1: none).
+    the rest is scratch; the rows from ``lim[0]`` up hold nothing (kept so).
+    Returns the column that overflowed the silo's top (-1: none).
     """
-    ny, nx = m1.shape
+    nx = m1.shape[1]
     for i in range(nx):
-        l1, l2 = _pull_top(m1, m2, i, layer_volume)
+        l1, l2 = _pull_top(m1, m2, i, layer_volume, lim)
         layer1[i] = l1
         layer2[i] = l2
         layert[i] = 0.0
-        s = 0.0
-        tj = 0
-        for j in range(ny):
+        colvol[i] = 0.0
+        top[i] = 0
+    for j in range(lim[0]):  # row by row (each column summed from the floor up, as before)
+        for i in range(nx):
             c = m1[j, i] + m2[j, i]
-            s += c
+            colvol[i] += c
             if c > 0.0:
-                tj = j
-        colvol[i] = s
-        top[i] = tj
-        h[i] = (s + l1 + l2) / dx + base[i]
+                top[i] = j
+    for i in range(nx):
+        h[i] = (colvol[i] + layer1[i] + layer2[i]) / dx + base[i]
     downhill_angle(h, dx, small_angle, theta)
     surface_composition(layer1, layer2, R1, R2, phi1)
     exact_exchange(h, theta, phi1, R1, R2, table, THETA_MAX, lam, dt, dx, v, 0.0, 0.0, q1, q2)
     bad = exchange_all(q1, q2, t + dt, layer_volume, layer1, layer2, layert, m1, m2, tsum,
                        cap, colvol, top, G1, G2)
+    occupied_rows(m1, m2, lim)  # what the exchange laid on the tops
     for i in range(nx):
         G1[i] = G1[i] / (dt * dx)
         G2[i] = G2[i] / (dt * dx)
     update_surface(h, R1, R2, G1, G2, dt, dx, v, 0.0, 0.0, work)
     for i in range(nx):
-        if _push_top(m1, m2, cap, i, layer1[i], layer2[i]) > 1e-12 * cap[0, i] and bad < 0:
+        if _push_top(m1, m2, cap, i, layer1[i], layer2[i], lim) > 1e-12 * cap[0, i] and \
+                bad < 0:
             bad = i
     return bad
 

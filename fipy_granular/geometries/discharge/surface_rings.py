@@ -21,28 +21,27 @@ from ...numerics.deposit import exchange_all, surface_composition
 from ...numerics.kernel import downhill_angle
 from ...numerics.rings import exact_exchange, update_surface
 from ...numerics.stepping import THETA_MAX, fast_dt_rings
-from .kernels import _pull_top, _push_top
+from .kernels import _pull_top, _push_top, column_sums, occupied_rows
 from .surface import FAST_CFL, FAST_UPHILL
 
 __all__ = ["seed_rings", "surface_dt_rings", "surface_step_rings"]
 
 
 @njit(cache=True)
-def _heights(m1, m2, area, h, base):
-    ny, nx = m1.shape
-    for i in range(nx):
-        s = 0.0
-        for j in range(ny):
-            s += m1[j, i] + m2[j, i]
-        h[i] = s / area[i] + base[i]
+def _heights(m1, m2, area, h, base, lim):
+    """``h_i = sum_j (m_1 + m_2)_{ji} / A_i + base_i`` (the rows from ``lim[0]`` up hold
+    nothing)."""
+    column_sums(m1, m2, lim[0], h)
+    for i in range(m1.shape[1]):
+        h[i] = h[i] / area[i] + base[i]
 
 
 @njit(cache=True)
-def seed_rings(m1, m2, dr, area, tan_start, tol, max_passes, R1, R2, h, base):
+def seed_rings(m1, m2, dr, area, tan_start, tol, max_passes, R1, R2, h, base, lim):
     """:func:`.surface.seed_avalanches` on rings: where a face is steeper than the start
     slope by more than ``tol``, ``excess / (1/A_donor + 1/A_receiver)`` of the higher ring's
     top is set rolling there (``R_a += V_a / A_donor``); returns the volume."""
-    _heights(m1, m2, area, h, base)
+    _heights(m1, m2, area, h, base, lim)
     nx = m1.shape[1]
     total = 0.0
     for p in range(max_passes):
@@ -54,7 +53,8 @@ def seed_rings(m1, m2, dr, area, tan_start, tol, max_passes, R1, R2, h, base):
             if excess <= tol:
                 continue
             donor, other = (i, i - 1) if diff > 0.0 else (i - 1, i)
-            r1, r2 = _pull_top(m1, m2, donor, excess / (1.0 / area[donor] + 1.0 / area[other]))
+            r1, r2 = _pull_top(m1, m2, donor, excess / (1.0 / area[donor] + 1.0 / area[other]),
+                               lim)
             if r1 + r2 <= 0.0:
                 continue
             R1[donor] += r1 / area[donor]
@@ -68,10 +68,11 @@ def seed_rings(m1, m2, dr, area, tan_start, tol, max_passes, R1, R2, h, base):
 
 
 @njit(cache=True)
-def surface_dt_rings(m1, m2, R1, R2, dr, v, gamma, small_angle, h, base, face_area, area):
+def surface_dt_rings(m1, m2, R1, R2, dr, v, gamma, small_angle, h, base, face_area, area,
+                     lim):
     """The surface flow's step on rings (:func:`~fipy_granular.numerics.stepping.fast_dt_rings`
     with the fill's default controls); inf when nothing rolls."""
-    _heights(m1, m2, area, h, base)
+    _heights(m1, m2, area, h, base, lim)
     for i in range(R1.shape[0]):
         if R1[i] + R2[i] > 0.0:
             return fast_dt_rings(h, R1, R2, dr, v, gamma, FAST_CFL, FAST_UPHILL, face_area,
@@ -82,25 +83,25 @@ def surface_dt_rings(m1, m2, R1, R2, dr, v, gamma, small_angle, h, base, face_ar
 @njit(cache=True)
 def surface_step_rings(m1, m2, cap, R1, R2, dr, dt, table, lam, v, small_angle, layer,
                        h, theta, phi1, q1, q2, G1, G2, layer1, layer2, layert, colvol, top, tsum,
-                       work, base, face_area, area):
+                       work, base, face_area, area, lim):
     """:func:`.surface.surface_step` on rings; ``layer`` the surface layer's thickness.
     Returns the ring that overflowed the silo's top (-1: none)."""
     ny, nx = m1.shape
     for i in range(nx):
-        l1, l2 = _pull_top(m1, m2, i, layer * area[i])
+        l1, l2 = _pull_top(m1, m2, i, layer * area[i], lim)
         layer1[i] = l1
         layer2[i] = l2
         layert[i] = 0.0
-        s = 0.0
-        tj = 0
-        for j in range(ny):
+        colvol[i] = 0.0
+        top[i] = 0
+    for j in range(lim[0]):  # row by row (each column summed from the floor up, as before)
+        for i in range(nx):
             c = m1[j, i] + m2[j, i]
-            s += c
+            colvol[i] += c
             if c > 0.0:
-                tj = j
-        colvol[i] = s
-        top[i] = tj
-        h[i] = (s + l1 + l2) / area[i] + base[i]
+                top[i] = j
+    for i in range(nx):
+        h[i] = (colvol[i] + layer1[i] + layer2[i]) / area[i] + base[i]
     downhill_angle(h, dr, small_angle, theta)
     surface_composition(layer1, layer2, R1, R2, phi1)
     exact_exchange(h, theta, phi1, R1, R2, table, THETA_MAX, lam, dt, v, 0.0, 0.0, face_area,
@@ -117,9 +118,10 @@ def surface_step_rings(m1, m2, cap, R1, R2, dr, dt, table, lam, v, small_angle, 
             bad = i
         G1[i] = G1[i] / (dt * area[i])
         G2[i] = G2[i] / (dt * area[i])
+    occupied_rows(m1, m2, lim)  # what the exchange laid on the tops
     update_surface(h, R1, R2, G1, G2, dt, v, 0.0, 0.0, face_area, area, work)
     for i in range(nx):
-        if _push_top(m1, m2, cap, i, layer1[i], layer2[i]) > 1e-12 * cap[ny - 1, i] and \
+        if _push_top(m1, m2, cap, i, layer1[i], layer2[i], lim) > 1e-12 * cap[ny - 1, i] and \
                 bad < 0:
             bad = i
     return bad
