@@ -197,15 +197,14 @@ class ImplicitMarch:
     The kinematic model marches up the deposit's rows with one step ``dy``
     a row and coefficients that never change, so every row's linear system
     has the same matrix ``A`` (FiPy's, from the terms on ``mesh``) and the
-    right-hand side ``c * v_old`` (``c``: FiPy's right-hand side for
-    ``v_old = 1``, the cells' volumes over dy).  Each :meth:`step` does
-    the arithmetic of FiPy's ``LinearLUSolver(tolerance=0, criterion=
-    "unscaled", iterations=1)`` - the system scaled by its largest
-    diagonal, SuperLU with FiPy's options, one correction from the old
-    values ``x = x_old - LU^-1 (A x_old - b)`` - with the factorisation
-    done once instead of at every row: the same numbers, bit for bit
-    (tests/test_discharge_speed.py), at 0.05 s instead of 2.5 s for 200 rows
-    of 1000 columns.
+    right-hand side ``(v_old V) / dy`` (V the cells' volumes, FiPy's
+    ``TransientTerm`` arithmetic).  Each :meth:`step` does the arithmetic
+    of FiPy's ``LinearLUSolver(tolerance=0, criterion="unscaled",
+    iterations=1)`` - the system scaled by its largest diagonal, SuperLU
+    with FiPy's options, one correction from the old values ``x = x_old -
+    LU^-1 (A x_old - b)`` - with the factorisation done once instead of at
+    every row: the same numbers, bit for bit (tests/test_discharge_speed.py),
+    at 0.05 s instead of 2.5 s for 200 rows of 1000 columns.
     """
 
     def __init__(self, mesh, b, dt, _system=None):
@@ -214,16 +213,13 @@ class ImplicitMarch:
             var = CellVariable(mesh=mesh, value=1.0, hasOld=True)
             eq = TransientTerm() == DiffusionTerm(coeff=b)
             eq.cacheMatrix()
-            eq.cacheRHSvector()
             var.updateOld()
             eq.sweep(var=var, dt=dt, solver=LinearLUSolver(tolerance=0.0, criterion="unscaled",
                                                            iterations=1))
-            _system = (eq.matrix.matrix.tocsr(), np.array(eq.RHSvector, dtype=float))
-        #: FiPy's matrix and its right-hand side of ``v_old = 1``
-        self.matrix, self.rhs_scale = _system
-        self._factorise()
-
-    def _factorise(self):
+            _system = (eq.matrix.matrix.tocsr(), np.array(mesh.cellVolumes, dtype=float),
+                       float(dt))
+        #: FiPy's matrix, the cells' volumes, the step
+        self.matrix, self.volumes, self.dt = _system
         from scipy.sparse.linalg import splu
         maxdiag = max(np.abs(self.matrix.diagonal()))  # FiPy's LinearLUSolver, as it does
         self._inv = 1 / maxdiag
@@ -234,8 +230,8 @@ class ImplicitMarch:
     def step(self, old):
         """The values one step ``dt`` on from ``old`` (an array of the mesh's cells)."""
         x = np.array(old, dtype=float)
-        residual = self._scaled * x - (self.rhs_scale * x) * self._inv
-        return x - self._lu.solve(residual)
+        rhs = (x * self.volumes) / self.dt  # FiPy's TransientTerm right-hand side
+        return x - self._lu.solve(self._scaled * x - rhs * self._inv)
 
     def run_of(self, n):
         """The march of the first ``n`` cells of this uniform ``Grid1D`` as a mesh of their
@@ -245,10 +241,10 @@ class ImplicitMarch:
         tests/test_discharge_speed.py), factorised once."""
         a = self.matrix[:n, :n].tolil()
         if n == 1:
-            a[0, 0] = self.rhs_scale[0]
+            a[0, 0] = self.volumes[0] / self.dt
         elif n < self.matrix.shape[0]:
             a[n - 1, n - 1] = self.matrix[n - 1, n - 1] + self.matrix[n - 1, n]
-        return ImplicitMarch(None, None, None, (a.tocsr(), self.rhs_scale[:n].copy()))
+        return ImplicitMarch(None, None, None, (a.tocsr(), self.volumes[:n].copy(), self.dt))
 
 
 def conservative_fluxes(v_faces, dx, W0):
