@@ -64,10 +64,12 @@ class DischargeGeometry(Geometry):
             self._fill_geo().resolve(fcfg, base_dir)
             cfg.update(fcfg)
             schema.resolve(cfg, self._fill(cfg))
+            _check_renewal(cfg, fcfg)
             return
         fill = self._fill(cfg, base_dir)
         cfg["discharge"]["fill"] = str(fill.path)
         schema.resolve(cfg, fill)
+        _check_renewal(cfg, fill.cfg)
 
     example = False  # it needs a finished fill
 
@@ -259,6 +261,18 @@ class DischargeGeometry(Geometry):
         return (f"{result['flow']} flow, discharged {num(o['discharged_fraction'])} of the fill; "
                 f"outlet phi1 CV {num(o['cv'])}, within 10% of the fill's mean until "
                 f"{num(o['fraction_within_10pc'])} had left")
+
+
+def _check_renewal(cfg, fill_cfg):
+    """The discharge's surface flow renews the static surface as the ``"mixed"`` layer
+    store only: a fill with ``silo.surface_renewal = "stacked"`` (docs/model.md, section
+    6.11) is refused with the surface flow on (one line naming the key), not run with the
+    other closure; its slides (``surface_flow = false``) do not use it."""
+    renewal = (fill_cfg.get("silo") or {}).get("surface_renewal")
+    if renewal == "stacked" and cfg["discharge"]["surface_flow"]:
+        raise ConfigError(f"silo.surface_renewal = {quote(renewal)}: the discharge's surface "
+                          "flow renews the surface layer as 'mixed' only; fill with 'mixed', "
+                          "or discharge with surface_flow = false (--no-surface-flow)")
 
 
 GEOMETRY = DischargeGeometry()
