@@ -60,20 +60,41 @@ def test_a_run_of_cells_has_the_matrix_fipy_builds_for_it():
         assert np.array_equal(cut.step(v), fipy_rows(Grid1D(nx=n, dx=dx), v, 1, b, dy)[1]), n
 
 
-def test_the_bound_of_the_occupied_rows_is_exact():
-    """``occupied_rows``: from any starting bound at or below the truth (the rows added
-    above it contiguous, as a push or the advection leaves them) or above it, the number
-    of rows holding anything, also for a row holding a single -0.0 or a round-off volume."""
+def exact_bounds(m1, m2):
+    """Each column's highest cell holding anything (a volume other than exactly 0), plus 1."""
+    held = (m1 != 0) | (m2 != 0)
+    return np.array([np.flatnonzero(held[:, i]).max() + 1 if held[:, i].any() else 0
+                     for i in range(m1.shape[1])])
+
+
+def test_the_bounds_of_what_the_columns_hold_are_exact():
+    """``occupied_rows`` from nothing, and ``bounds_after_sweep`` after grains moved at most
+    one cell across and one up (what a step's two sweeps can do), give each column's
+    highest holding cell + 1 and their largest, also for a cell holding -0.0 only (empty)
+    or a round-off volume."""
     rng = np.random.default_rng(2)
-    for _ in range(200):
-        ny, nx = 12, 7
+    ny, nx = 12, 7
+    for _ in range(300):
         m1, m2 = np.zeros((ny, nx)), np.zeros((ny, nx))
-        top = int(rng.integers(0, ny + 1))
-        if top:
-            m1[:top - 1] = rng.random((top - 1, nx))
-            m2[top - 1, int(rng.integers(nx))] = rng.choice([1e-300, -1e-15, 0.3])
-        lim = np.array([int(rng.integers(max(top - 3, 0), ny + 1))], dtype=np.int64)
-        assert kernels.occupied_rows(m1, m2, lim) == top and lim[0] == top
+        tops = rng.integers(0, ny, nx)
+        for i, t in enumerate(tops):
+            m1[:t, i] = rng.random(t)
+            if t and rng.random() < 0.5:
+                m2[t - 1, i] = rng.choice([1e-300, -1e-15, -0.0])
+        lim = np.zeros(nx + 1, dtype=np.int64)
+        want = exact_bounds(m1, m2)
+        assert kernels.occupied_rows(m1, m2, lim) == want.max()
+        assert np.array_equal(lim[1:], want) and lim[0] == want.max()
+        for i in range(nx):  # move grains one cell across and one up, from any holding cell
+            if want[i] and rng.random() < 0.5:
+                j = want[i] - 1
+                k = min(max(i + int(rng.integers(-1, 2)), 0), nx - 1)
+                m1[min(j + 1, ny - 1), k] += 0.1
+            if want[i] and rng.random() < 0.3:  # and empty some tops
+                m1[want[i] - 1, i] = m2[want[i] - 1, i] = 0.0
+        got = kernels.bounds_after_sweep(m1, m2, lim, np.zeros(nx, dtype=np.int64))
+        want = exact_bounds(m1, m2)
+        assert np.array_equal(lim[1:], want) and got == lim[0] == want.max()
 
 
 NX, DX, DY = 40, 1.0, 0.5

@@ -99,32 +99,62 @@ def _face_pair(ru, rd, ruu, pu, pd, puu, flux, dt, a_up, kind):
 
 
 @njit(cache=True)
-def _row_holds(m1, m2, j):
-    """Whether row j holds anything (a volume other than exactly 0)."""
-    for i in range(m1.shape[1]):
-        if m1[j, i] != 0.0 or m2[j, i] != 0.0:
-            return True
-    return False
+def occupied_rows(m1, m2, lim):
+    """The bounds of what the cells hold, exactly, from nothing known (docs/model.md, 5.4).
+
+    ``lim`` (nx + 1 integers): ``lim[1 + i]`` the rows column i holds (its
+    highest cell with a volume other than exactly 0, plus one), ``lim[0]``
+    their largest.  Every cell at or above its column's bound holds exactly
+    0, so the step's loops start there and what they skip is exactly
+    nothing.  Read row by row; returns ``lim[0]``.
+    """
+    ny, nx = m1.shape
+    for i in range(nx + 1):
+        lim[i] = 0
+    for j in range(ny):
+        for i in range(nx):
+            if m1[j, i] != 0.0 or m2[j, i] != 0.0:
+                lim[1 + i] = j + 1
+    return _global_bound(lim)
 
 
 @njit(cache=True)
-def occupied_rows(m1, m2, lim):
-    """Bring ``lim[0]`` to the number of rows holding anything: every row from it up holds
-    exactly 0 (the rows the step's loops visit, docs/model.md, section 5.4); returns it.
+def _global_bound(lim):
+    top = 0
+    for i in range(1, lim.shape[0]):
+        top = max(top, lim[i])
+    lim[0] = top
+    return top
 
-    ``lim[0]`` comes in as the bound before the latest change; what a step
-    adds above it (a push onto a column's top, the advection's one row)
-    lies in rows contiguous with it, so scanning up from it while a row
-    holds something, then down while the row below holds nothing, is exact.
-    """
-    ny = m1.shape[0]
-    j = min(max(lim[0], 0), ny)
-    while j < ny and _row_holds(m1, m2, j):
-        j += 1
-    while j > 0 and not _row_holds(m1, m2, j - 1):
+
+@njit(cache=True)
+def _lower_to_holding(m1, m2, lim, i, j):
+    """Column i's bound from ``j`` (an upper bound) down to its highest holding cell + 1."""
+    while j > 0 and m1[j - 1, i] == 0.0 and m2[j - 1, i] == 0.0:
         j -= 1
-    lim[0] = j
-    return j
+    lim[1 + i] = j
+
+
+@njit(cache=True)
+def bounds_after_sweep(m1, m2, lim, scratch):
+    """The bounds of :func:`occupied_rows` after an advection step, exactly and cheaply.
+
+    A step's two sweeps move a cell's grains at most one cell across and
+    one up or down, so column i holds nothing above ``max(lim[i - 1 .. i +
+    1]) + 1``; each bound is lowered from there to its highest holding
+    cell.  ``scratch``: nx integers.
+    """
+    ny, nx = m1.shape
+    for i in range(nx):
+        b = lim[1 + i]
+        if i > 0:
+            b = max(b, lim[i])
+        if i < nx - 1:
+            b = max(b, lim[2 + i])
+        scratch[i] = min(b + 1, ny)
+    for i in range(nx):
+        _lower_to_holding(m1, m2, lim, i, scratch[i])
+    return _global_bound(lim)
 
 
 @njit(cache=True)
@@ -278,12 +308,12 @@ def stable_dt(U, W, cap, cfl):
 
 @njit(cache=True)
 def _pull_top(m1, m2, i, volume, lim):
-    """Take ``volume`` from the top of column i (the cells' own composition); the rows from
-    ``lim[0]`` up hold nothing (:func:`occupied_rows`)."""
+    """Take ``volume`` from the top of column i (the cells' own composition); its cells from
+    row ``lim[1 + i]`` up hold nothing (:func:`occupied_rows`)."""
     r1 = 0.0
     r2 = 0.0
     rem = volume
-    for j in range(lim[0] - 1, -1, -1):
+    for j in range(lim[1 + i] - 1, -1, -1):
         if rem <= 0.0:
             break
         c = m1[j, i] + m2[j, i]
@@ -310,9 +340,10 @@ def _pull_top(m1, m2, i, volume, lim):
 @njit(cache=True)
 def _push_top(m1, m2, cap, i, a1, a2, lim):
     """Lay ``(a1, a2)`` on column i from its top occupied cell up; returns what did not fit.
-    The rows from ``lim[0]`` up hold nothing; ``lim[0]`` is raised past what is laid."""
+    Its cells from row ``lim[1 + i]`` up hold nothing; the bounds (:func:`occupied_rows`)
+    are raised past what is laid."""
     ny = m1.shape[0]
-    j = max(min(lim[0], ny) - 1, 0)
+    j = max(min(lim[1 + i], ny) - 1, 0)
     while j > 0 and m1[j, i] + m2[j, i] <= 0.0:
         j -= 1
     total = a1 + a2
@@ -322,6 +353,7 @@ def _push_top(m1, m2, cap, i, a1, a2, lim):
             if total <= room:
                 m1[j, i] += a1
                 m2[j, i] += a2
+                lim[1 + i] = max(lim[1 + i], j + 1)
                 lim[0] = max(lim[0], j + 1)
                 return 0.0
             fr = room / total
@@ -331,6 +363,7 @@ def _push_top(m1, m2, cap, i, a1, a2, lim):
             a1 -= p1
             a2 -= room - p1
             total = a1 + a2
+            lim[1 + i] = max(lim[1 + i], j + 1)
             lim[0] = max(lim[0], j + 1)
         j += 1
     return total
@@ -402,14 +435,15 @@ def outlet_composition(m1, m2, W, krow):
 
 
 @njit(cache=True)
-def sweep(m1, m2, cap, U, W, dt, odd, kind, a, rho, phi, g, g1, out, krow, lim):
+def sweep(m1, m2, cap, U, W, dt, odd, kind, a, rho, phi, g, g1, out, krow, lim, scratch):
     """The advection of one step (x then y; y then x when ``odd``), what leaves into ``out``.
 
     ``a`` (the pseudo-volume), ``rho``, ``phi``, ``g``, ``g1`` are scratch.
     The rows from ``lim[0]`` up hold nothing (:func:`occupied_rows`): the
     sweeps visit the rows below it and one more (what a face may carry up);
     what the rows above would compute is exactly nothing.  ``lim`` is
-    brought up to date after.
+    brought up to date after (:func:`bounds_after_sweep`, ``scratch`` nx
+    integers).
     """
     ny, nx = m1.shape
     nrow = min(lim[0] + 1, ny)
@@ -422,7 +456,7 @@ def sweep(m1, m2, cap, U, W, dt, odd, kind, a, rho, phi, g, g1, out, krow, lim):
     else:
         _sweep_y(m1, m2, a, W, dt, kind, rho, phi, g, g1, out, krow, nrow)
         _sweep_x(m1, m2, a, U, dt, kind, rho, phi, g, g1, nrow)
-    occupied_rows(m1, m2, lim)
+    bounds_after_sweep(m1, m2, lim, scratch)
 
 
 @njit(cache=True, inline="always")

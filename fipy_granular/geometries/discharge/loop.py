@@ -81,8 +81,9 @@ def advance_discharge(m1, m2, cap, U, W, dt_step, t, t_end, max_steps, step0, ou
     rings = area.shape[0] == nx
     face_area = 2.0 * np.pi * np.arange(nx + 1) * dx  # a cylinder's (per unit height)
     n_rec = records.shape[0] - 1
-    lim = np.full(1, ny, dtype=np.int64)  # the rows from lim[0] up hold exactly nothing
+    lim = np.empty(nx + 1, dtype=np.int64)  # what the columns hold (kernels.occupied_rows)
     occupied_rows(m1, m2, lim)
+    scratch = np.empty(nx, dtype=np.int64)
     steps = 0
     while t < t_end and steps < max_steps:
         remaining = filled - out[0] - out[1]
@@ -101,7 +102,7 @@ def advance_discharge(m1, m2, cap, U, W, dt_step, t, t_end, max_steps, step0, ou
             if bad >= 0:
                 return t, steps, BROKEN, ny * nx + bad
             sweep(m1, m2, cap, U, W, dt, (step0 + steps) % 2 == 1, kind, a, rho, phi, g, g1,
-                  out, krow, lim)
+                  out, krow, lim, scratch)
         elif flow:
             seed_avalanches(m1, m2, dx, tan_repose, SLIDE_TOLERANCE * dx, SLIDE_PASSES, R1, R2,
                             h, base, lim)
@@ -113,11 +114,11 @@ def advance_discharge(m1, m2, cap, U, W, dt_step, t, t_end, max_steps, step0, ou
             if bad >= 0:
                 return t, steps, BROKEN, ny * nx + bad
             sweep(m1, m2, cap, U, W, dt, (step0 + steps) % 2 == 1, kind, a, rho, phi, g, g1,
-                  out, krow, lim)
+                  out, krow, lim, scratch)
         else:
             dt = land_on(t, dt_step, t_end)
             sweep(m1, m2, cap, U, W, dt, (step0 + steps) % 2 == 1, kind, a, rho, phi, g, g1,
-                  out, krow, lim)
+                  out, krow, lim, scratch)
             if tan_repose >= 0.0 and area.shape[0] == nx:  # a cylinder's rings
                 slide_rings(m1, m2, cap, dx, area, tan_repose, SLIDE_TOLERANCE * dx,
                             SLIDE_PASSES, h, lim)

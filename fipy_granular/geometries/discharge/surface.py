@@ -42,7 +42,7 @@ from ..._jit import njit
 from ...numerics.deposit import exchange_all, surface_composition
 from ...numerics.kernel import downhill_angle, exact_exchange, update_surface
 from ...numerics.stepping import THETA_MAX, fast_dt
-from .kernels import _pull_top, _push_top, column_sums, occupied_rows
+from .kernels import _pull_top, _push_top, column_sums
 
 __all__ = ["surface_step", "surface_dt", "seed_avalanches", "FAST_CFL", "FAST_UPHILL"]
 
@@ -139,7 +139,9 @@ def surface_step(m1, m2, cap, R1, R2, dx, dt, t, table, lam, v, small_angle, lay
     exact_exchange(h, theta, phi1, R1, R2, table, THETA_MAX, lam, dt, dx, v, 0.0, 0.0, q1, q2)
     bad = exchange_all(q1, q2, t + dt, layer_volume, layer1, layer2, layert, m1, m2, tsum,
                        cap, colvol, top, G1, G2)
-    occupied_rows(m1, m2, lim)  # what the exchange laid on the tops
+    for i in range(nx):  # what the exchange laid on the tops: up to its top cell
+        lim[1 + i] = max(lim[1 + i], top[i] + 1)
+        lim[0] = max(lim[0], lim[1 + i])
     for i in range(nx):
         G1[i] = G1[i] / (dt * dx)
         G2[i] = G2[i] / (dt * dx)

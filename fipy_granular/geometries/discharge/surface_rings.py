@@ -21,7 +21,7 @@ from ...numerics.deposit import exchange_all, surface_composition
 from ...numerics.kernel import downhill_angle
 from ...numerics.rings import exact_exchange, update_surface
 from ...numerics.stepping import THETA_MAX, fast_dt_rings
-from .kernels import _pull_top, _push_top, column_sums, occupied_rows
+from .kernels import _pull_top, _push_top, column_sums
 from .surface import FAST_CFL, FAST_UPHILL
 
 __all__ = ["seed_rings", "surface_dt_rings", "surface_step_rings"]
@@ -118,7 +118,9 @@ def surface_step_rings(m1, m2, cap, R1, R2, dr, dt, table, lam, v, small_angle, 
             bad = i
         G1[i] = G1[i] / (dt * area[i])
         G2[i] = G2[i] / (dt * area[i])
-    occupied_rows(m1, m2, lim)  # what the exchange laid on the tops
+    for i in range(nx):  # what the exchange laid on the tops: up to its top cell
+        lim[1 + i] = max(lim[1 + i], top[i] + 1)
+        lim[0] = max(lim[0], lim[1 + i])
     update_surface(h, R1, R2, G1, G2, dt, v, 0.0, 0.0, face_area, area, work)
     for i in range(nx):
         if _push_top(m1, m2, cap, i, layer1[i], layer2[i], lim) > 1e-12 * cap[ny - 1, i] and \
