@@ -5,7 +5,7 @@ and the step's loops over the rows that hold grains against a grid with no empty
 import numpy as np
 import pytest
 
-from fipy_granular.geometries.discharge import kernels
+from fipy_granular.geometries.discharge import bounds
 from fipy_granular.geometries.discharge import kinematic as kin
 from fipy_granular.geometries.discharge.model import Discharge
 from fipy_granular.physics import presets
@@ -83,7 +83,7 @@ def test_the_bounds_of_what_the_columns_hold_are_exact():
                 m2[t - 1, i] = rng.choice([1e-300, -1e-15, -0.0])
         lim = np.zeros(nx + 1, dtype=np.int64)
         want = exact_bounds(m1, m2)
-        assert kernels.occupied_rows(m1, m2, lim) == want.max()
+        assert bounds.occupied_rows(m1, m2, lim) == want.max()
         assert np.array_equal(lim[1:], want) and lim[0] == want.max()
         for i in range(nx):  # move grains one cell across and one up, from any holding cell
             if want[i] and rng.random() < 0.5:
@@ -92,7 +92,7 @@ def test_the_bounds_of_what_the_columns_hold_are_exact():
                 m1[min(j + 1, ny - 1), k] += 0.1
             if want[i] and rng.random() < 0.3:  # and empty some tops
                 m1[want[i] - 1, i] = m2[want[i] - 1, i] = 0.0
-        got = kernels.bounds_after_sweep(m1, m2, lim, np.zeros(nx, dtype=np.int64))
+        got = bounds.bounds_after_sweep(m1, m2, lim, np.zeros(nx, dtype=np.int64))
         want = exact_bounds(m1, m2)
         assert np.array_equal(lim[1:], want) and got == lim[0] == want.max()
 

@@ -34,11 +34,10 @@ a step (``cfl <= 0.5``); the field is stationary, so dt is one number.
 
 import math
 
-
 from ..._jit import njit
+from .bounds import bounds_after_sweep, column_sums
 
-__all__ = ["LIMITERS", "stable_dt", "sweep", "slide", "outlet_composition", "occupied_rows",
-           "column_sums",
+__all__ = ["LIMITERS", "stable_dt", "sweep", "slide", "outlet_composition",
            "OK", "PAUSED", "BROKEN", "EMPTY_FRACTION"]
 
 #: the flux limiters: name -> code of :func:`_psi`
@@ -96,78 +95,6 @@ def _face_pair(ru, rd, ruu, pu, pd, puu, flux, dt, a_up, kind):
     cm = min(c * rf / ru, 1.0) if ru > 0.0 else 1.0
     pf = _face(pu, pd, puu, cm, kind)
     return rf, min(max(pf, 0.0), 1.0)
-
-
-@njit(cache=True)
-def occupied_rows(m1, m2, lim):
-    """The bounds of what the cells hold, exactly, from nothing known (docs/model.md, 5.4).
-
-    ``lim`` (nx + 1 integers): ``lim[1 + i]`` the rows column i holds (its
-    highest cell with a volume other than exactly 0, plus one), ``lim[0]``
-    their largest.  Every cell at or above its column's bound holds exactly
-    0, so the step's loops start there and what they skip is exactly
-    nothing.  Read row by row; returns ``lim[0]``.
-    """
-    ny, nx = m1.shape
-    for i in range(nx + 1):
-        lim[i] = 0
-    for j in range(ny):
-        for i in range(nx):
-            if m1[j, i] != 0.0 or m2[j, i] != 0.0:
-                lim[1 + i] = j + 1
-    return _global_bound(lim)
-
-
-@njit(cache=True)
-def _global_bound(lim):
-    top = 0
-    for i in range(1, lim.shape[0]):
-        top = max(top, lim[i])
-    lim[0] = top
-    return top
-
-
-@njit(cache=True)
-def _lower_to_holding(m1, m2, lim, i, j):
-    """Column i's bound from ``j`` (an upper bound) down to its highest holding cell + 1."""
-    while j > 0 and m1[j - 1, i] == 0.0 and m2[j - 1, i] == 0.0:
-        j -= 1
-    lim[1 + i] = j
-
-
-@njit(cache=True)
-def bounds_after_sweep(m1, m2, lim, scratch):
-    """The bounds of :func:`occupied_rows` after an advection step, exactly and cheaply.
-
-    A step's two sweeps move a cell's grains at most one cell across and
-    one up or down, so column i holds nothing above ``max(lim[i - 1 .. i +
-    1]) + 1``; each bound is lowered from there to its highest holding
-    cell.  ``scratch``: nx integers.
-    """
-    ny, nx = m1.shape
-    for i in range(nx):
-        b = lim[1 + i]
-        if i > 0:
-            b = max(b, lim[i])
-        if i < nx - 1:
-            b = max(b, lim[2 + i])
-        scratch[i] = min(b + 1, ny)
-    for i in range(nx):
-        _lower_to_holding(m1, m2, lim, i, scratch[i])
-    return _global_bound(lim)
-
-
-@njit(cache=True)
-def column_sums(m1, m2, nrow, s):
-    """``s_i = sum_j (m_1 + m_2)_{ji}`` over the rows below ``nrow`` (those above hold
-    nothing), row by row: each column summed from the floor up, in the order a column loop
-    takes, so the sums are those of the whole column exactly."""
-    nx = m1.shape[1]
-    for i in range(nx):
-        s[i] = 0.0
-    for j in range(nrow):
-        for i in range(nx):
-            s[i] += m1[j, i] + m2[j, i]
 
 
 @njit(cache=True)
@@ -309,7 +236,7 @@ def stable_dt(U, W, cap, cfl):
 @njit(cache=True)
 def _pull_top(m1, m2, i, volume, lim):
     """Take ``volume`` from the top of column i (the cells' own composition); its cells from
-    row ``lim[1 + i]`` up hold nothing (:func:`occupied_rows`)."""
+    row ``lim[1 + i]`` up hold nothing (:func:`~.bounds.occupied_rows`)."""
     r1 = 0.0
     r2 = 0.0
     rem = volume
@@ -340,8 +267,8 @@ def _pull_top(m1, m2, i, volume, lim):
 @njit(cache=True)
 def _push_top(m1, m2, cap, i, a1, a2, lim):
     """Lay ``(a1, a2)`` on column i from its top occupied cell up; returns what did not fit.
-    Its cells from row ``lim[1 + i]`` up hold nothing; the bounds (:func:`occupied_rows`)
-    are raised past what is laid."""
+    Its cells from row ``lim[1 + i]`` up hold nothing; the bounds
+    (:func:`~.bounds.occupied_rows`) are raised past what is laid."""
     ny = m1.shape[0]
     j = max(min(lim[1 + i], ny) - 1, 0)
     while j > 0 and m1[j, i] + m2[j, i] <= 0.0:
@@ -400,7 +327,7 @@ def slide(m1, m2, cap, dx, tan_repose, tol, max_passes, h, base, lim):
     backwards, until no face is steeper (or ``max_passes`` sweeps), so a
     slope of any length relaxes within the step.  Conservative per species.
     ``base`` is the floor's height under each column (0 on a flat floor); the
-    rows from ``lim[0]`` up hold nothing (:func:`occupied_rows`).
+    rows from ``lim[0]`` up hold nothing (:func:`~.bounds.occupied_rows`).
     """
     nx = m1.shape[1]
     column_sums(m1, m2, lim[0], h)
@@ -439,10 +366,10 @@ def sweep(m1, m2, cap, U, W, dt, odd, kind, a, rho, phi, g, g1, out, krow, lim, 
     """The advection of one step (x then y; y then x when ``odd``), what leaves into ``out``.
 
     ``a`` (the pseudo-volume), ``rho``, ``phi``, ``g``, ``g1`` are scratch.
-    The rows from ``lim[0]`` up hold nothing (:func:`occupied_rows`): the
+    The rows from ``lim[0]`` up hold nothing (:func:`~.bounds.occupied_rows`): the
     sweeps visit the rows below it and one more (what a face may carry up);
     what the rows above would compute is exactly nothing.  ``lim`` is
-    brought up to date after (:func:`bounds_after_sweep`, ``scratch`` nx
+    brought up to date after (:func:`~.bounds.bounds_after_sweep`, ``scratch`` nx
     integers).
     """
     ny, nx = m1.shape

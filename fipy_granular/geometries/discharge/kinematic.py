@@ -171,8 +171,8 @@ def kinematic_field(nx, dx, ny, dy, b, centre, width, rate):
     each horizontal face ``j`` is one implicit step ``dy`` from face
     ``j - 1``.  The step's coefficients do not change from row to row, so
     FiPy builds its matrix once and one LU factorisation solves every row
-    (:class:`ImplicitMarch`: FiPy's own solve, bit for bit).  The fluxes are then made exactly conservative
-    (:func:`conservative_fluxes`).
+    (:class:`ImplicitMarch`: FiPy's own solve, bit for bit).  The fluxes
+    are then made exactly conservative (:func:`conservative_fluxes`).
 
     Returns
     -------

@@ -17,8 +17,9 @@ import numpy as np
 
 from ..._jit import njit
 from ...numerics.stepping import land_on
+from .bounds import occupied_rows
 from .kernels import (BROKEN, EMPTY_FRACTION, OK, PAUSED, SLIDE_PASSES, SLIDE_TOLERANCE,
-                      occupied_rows, outlet_composition, slide, slide_rings, sweep)
+                      outlet_composition, slide, slide_rings, sweep)
 from .surface import seed_avalanches, surface_dt, surface_step
 from .surface_rings import seed_rings, surface_dt_rings, surface_step_rings
 
@@ -81,7 +82,7 @@ def advance_discharge(m1, m2, cap, U, W, dt_step, t, t_end, max_steps, step0, ou
     rings = area.shape[0] == nx
     face_area = 2.0 * np.pi * np.arange(nx + 1) * dx  # a cylinder's (per unit height)
     n_rec = records.shape[0] - 1
-    lim = np.empty(nx + 1, dtype=np.int64)  # what the columns hold (kernels.occupied_rows)
+    lim = np.empty(nx + 1, dtype=np.int64)  # what the columns hold (bounds.occupied_rows)
     occupied_rows(m1, m2, lim)
     scratch = np.empty(nx, dtype=np.int64)
     steps = 0

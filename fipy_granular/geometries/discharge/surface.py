@@ -42,7 +42,8 @@ from ..._jit import njit
 from ...numerics.deposit import exchange_all, surface_composition
 from ...numerics.kernel import downhill_angle, exact_exchange, update_surface
 from ...numerics.stepping import THETA_MAX, fast_dt
-from .kernels import _pull_top, _push_top, column_sums
+from .bounds import column_sums
+from .kernels import _pull_top, _push_top
 
 __all__ = ["surface_step", "surface_dt", "seed_avalanches", "FAST_CFL", "FAST_UPHILL"]
 
@@ -53,7 +54,7 @@ FAST_CFL, FAST_UPHILL = 1.0, 0.8
 @njit(cache=True)
 def _heights(m1, m2, dx, h, base, lim):
     """``h_i = sum_j (m_1 + m_2)_{ji} / dx + base_i`` (the rows from ``lim[0]`` up hold
-    nothing: :func:`~.kernels.column_sums`)."""
+    nothing: :func:`~.bounds.column_sums`)."""
     column_sums(m1, m2, lim[0], h)
     for i in range(m1.shape[1]):
         h[i] = h[i] / dx + base[i]

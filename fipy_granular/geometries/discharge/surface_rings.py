@@ -21,7 +21,8 @@ from ...numerics.deposit import exchange_all, surface_composition
 from ...numerics.kernel import downhill_angle
 from ...numerics.rings import exact_exchange, update_surface
 from ...numerics.stepping import THETA_MAX, fast_dt_rings
-from .kernels import _pull_top, _push_top, column_sums
+from .bounds import column_sums
+from .kernels import _pull_top, _push_top
 from .surface import FAST_CFL, FAST_UPHILL
 
 __all__ = ["seed_rings", "surface_dt_rings", "surface_step_rings"]
