@@ -28,10 +28,11 @@ machine the numbers are upper bounds.
 Run:  python benchmarks/bench_discharge.py [--repeat N] [--duration T] [--before ROOT]
       [--fill DIR] [--cache DIR] [--full]
 
-Measured here (2 cores, load average about 5 to 6), before -> after this benchmark's
-commit: the kinematic field of the lab cell (1000 x 3640 cells) 30-45 s -> 1.3 s, a step
-with the surface flow 600 -> 250 ms, so the whole lab discharge (349,000 steps) about 58 h
--> 24 h of stepping: far from the minute asked (docs/model.md, section 5.4, "Speed").
+Measured here (2 cores, load average 5 to 7; ``--before`` the code before this benchmark's
+commit, ``--repeat 2 --duration 5``): the lab discharge's step with the surface flow 1656 ->
+514 ms, the small fill's 1.13 -> 0.31 ms; the lab discharge's kinematic field 30-45 s -> 1.3 s.
+The whole lab discharge (349,000 steps) stays a day or more of stepping: far from the minute
+asked (docs/model.md, section 5.4, "Cost").
 """
 
 import argparse
