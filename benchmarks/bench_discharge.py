@@ -29,10 +29,11 @@ Run:  python benchmarks/bench_discharge.py [--repeat N] [--duration T] [--before
       [--fill DIR] [--cache DIR] [--full]
 
 Measured here (2 cores, load average 5 to 7; ``--before`` the code before this benchmark's
-commit, ``--repeat 2 --duration 5``): the lab discharge's step with the surface flow 1656 ->
-514 ms, the small fill's 1.13 -> 0.31 ms; the lab discharge's kinematic field 30-45 s -> 1.3 s.
-The whole lab discharge (349,000 steps) stays a day or more of stepping: far from the minute
-asked (docs/model.md, section 5.4, "Cost").
+commit, ``--repeat 2 --duration 5``), two sittings: the lab discharge's step with the surface
+flow 1656 -> 514 and 857 -> 233 ms, the small fill's 1.13 -> 0.31 and 0.68 -> 0.18 ms; the lab
+window's wall 116 -> 39 s (its kinematic field 30-45 s -> 1.3 s).  The whole lab discharge
+(349,000 steps) stays 14-23 h of stepping: far from the minute asked (docs/model.md, section
+5.4, "Cost").
 """
 
 import argparse
