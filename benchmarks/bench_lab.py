@@ -39,7 +39,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's package, for the parts run in this process
@@ -58,6 +57,7 @@ frames = 40
 """
 
 WALL_TARGET, DISK_TARGET = 30.0, 300e6
+NX = 1000  # the config's silo.nx: the surface cells a step updates
 
 
 def load():
@@ -95,7 +95,10 @@ def report(label, runs):
     wall = statistics.median(r["wall"] for r in runs)
     step = statistics.median(r["stepping"] for r in runs)
     size = runs[-1]["disk"]
-    print(f"{label}: wall {wall:.1f} s (target < {WALL_TARGET:g} s), stepping {step:.1f} s, "
+    steps = runs[-1]["steps"]
+    ns = statistics.median(r["stepping"] / (r["steps"] * NX) * 1e9 for r in runs)
+    print(f"{label}: wall {wall:.1f} s (target < {WALL_TARGET:g} s), stepping {step:.1f} s "
+          f"({steps:,} steps of {NX} cells, {ns:.1f} ns per cell and step), "
           f"disk {size / 1e6:.1f} MB (target < {DISK_TARGET / 1e6:g} MB); median of "
           f"{len(runs)} run(s), walls {', '.join(format(r['wall'], '.1f') for r in runs)} s")
     print("  disk by type: " + ", ".join(f"{k} {v / 1e6:.1f} MB" for k, v in

@@ -496,13 +496,13 @@ def test_save_checkpoint_verifies_the_members(tmp_path, monkeypatch):
     """A checkpoint whose re-read does not give the expected members is not renamed."""
     path = tmp_path / "checkpoint.npz"
     save_checkpoint(path, good_state(), {"n": 1})
-    real = np.savez
+    real = ckpt_mod._npz  # the .npz is built there (one buffer), not by np.savez
 
-    def drops_a_member(fh, **arrays):
+    def drops_a_member(arrays):
         arrays.pop("top")
-        return real(fh, **arrays)
+        return real(arrays)
 
-    monkeypatch.setattr(ckpt_mod.np, "savez", drops_a_member)
+    monkeypatch.setattr(ckpt_mod, "_npz", drops_a_member)
     with pytest.raises(WriteError, match="checkpoint.npz: it holds"):
         save_checkpoint(path, good_state(), {"n": 2})
     monkeypatch.undo()

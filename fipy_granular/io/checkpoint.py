@@ -43,8 +43,68 @@ _KINDS = {"f": np.dtype(np.float64), "i": np.dtype(np.int64)}
 _KEEP = "the last good checkpoint is kept"
 
 
+class _Preallocated:
+    """A seekable file object writing into one preallocated byte array (the zip's output).
+
+    :func:`save_checkpoint` builds its ``.npz`` here: the array data is copied once, from
+    the state's arrays into this buffer (``np.savez`` into a ``BytesIO`` copies each array
+    twice more and regrows the buffer as it goes).
+    """
+
+    def __init__(self, size):
+        self.buf = np.empty(size, dtype=np.uint8)
+        self.pos = 0
+        self.end = 0
+
+    def write(self, data):
+        view = memoryview(data).cast("B")
+        n = view.nbytes
+        if self.pos + n > self.buf.size:  # never with the size below; grown, not lost
+            self.buf = np.concatenate([self.buf, np.empty(self.pos + n, dtype=np.uint8)])
+        self.buf[self.pos: self.pos + n] = np.frombuffer(view, dtype=np.uint8)
+        self.pos += n
+        self.end = max(self.end, self.pos)
+        return n
+
+    def tell(self):
+        return self.pos
+
+    def seek(self, offset, whence=0):
+        self.pos = offset if whence == 0 else (self.pos + offset if whence == 1
+                                               else self.end + offset)
+        return self.pos
+
+    def seekable(self):
+        return True
+
+    def flush(self):
+        pass
+
+    def data(self):
+        return self.buf[: self.end]
+
+
+def _npz(arrays):
+    """The ``.npz`` of ``arrays`` (what ``np.savez`` writes: one stored ``.npy`` member per
+    array, ZIP64), as a uint8 array."""
+    arrays = {k: a if a.flags.c_contiguous else a.copy(order="C") for k, a in arrays.items()}
+    out = _Preallocated(sum(a.nbytes + 1024 for a in arrays.values()) + 4096)
+    with zipfile.ZipFile(out, mode="w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for key, a in arrays.items():
+            header = io.BytesIO()
+            npy_format.write_array_header_1_0(header, npy_format.header_data_from_array_1_0(a))
+            with zf.open(key + ".npy", "w", force_zip64=True) as fh:
+                fh.write(header.getvalue())
+                fh.write(a.tobytes() if a.ndim == 0 or a.dtype.kind == "U" else a.reshape(-1))
+    return out.data()
+
+
 def save_checkpoint(path, state, meta):
     """Write ``state`` (arrays and numbers) and ``meta`` (JSON-able) to ``path``.
+
+    The file is a ``.npz`` (read by :func:`load_checkpoint`, or ``np.load``) built in one
+    buffer (:func:`_npz`); after the write it is read back and compared with that buffer,
+    byte for byte, and its member list checked, before it replaces the old checkpoint.
 
     Raises
     ------
@@ -53,24 +113,38 @@ def save_checkpoint(path, state, meta):
     """
     path = Path(path)
     names = {"_meta", *state}
-    buf = io.BytesIO()
-    np.savez(buf, allow_pickle=False, _meta=np.array(json.dumps(meta)), **state)
+    data = _npz({"_meta": np.array(json.dumps(meta)),
+                 **{k: np.asarray(v) for k, v in state.items()}})
 
     def verify(tmp):
         try:
-            with np.load(tmp, allow_pickle=False) as data:
-                files = set(data.files)
-            with zipfile.ZipFile(tmp) as zf:
-                bad = zf.testzip()
+            with np.load(tmp, allow_pickle=False) as npz:
+                files = set(npz.files)
+            same = _same_bytes(tmp, data)
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             return f"re-reading it failed ({' '.join(str(exc).split())})"
         if files != names:
             return f"it holds {sorted(files)}, not {sorted(names)}"
-        if bad is not None:
-            return f"member {bad!r} fails its CRC"
+        if not same:
+            return "what was read back differs from what was written"
         return None
 
-    atomic_write_bytes(path, buf.getbuffer(), verify=verify, keep=_KEEP)
+    atomic_write_bytes(path, data, verify=verify, keep=_KEEP)
+
+
+def _same_bytes(path, data, chunk=1 << 23):
+    """Whether the file ``path`` holds exactly the bytes ``data`` (read in chunks)."""
+    if os.path.getsize(path) != data.size:
+        return False
+    got = np.empty(min(chunk, data.size), dtype=np.uint8)
+    with open(path, "rb", buffering=0) as fh:
+        pos = 0
+        while pos < data.size:
+            n = fh.readinto(memoryview(got)[: min(chunk, data.size - pos)])
+            if not n or not np.array_equal(got[:n], data[pos: pos + n]):
+                return False
+            pos += n
+    return True
 
 
 def _fail(path, reason):

@@ -160,6 +160,52 @@ def exchange_all(q1, q2, t, layer_volume, layer1, layer2, layert,
     return -1
 
 
+@njit(cache=True)
+def _merge_layer(vol1, vol2, tsum, cap, colvol, top, layer1, layer2, layert, tiny, cell,
+                 views, v1, v2, ts, phi1, t_laid, fill):
+    """The stack with the surface layer laid on top (``_push`` on copies ``v1, v2, ts``)
+    and, with ``views``, a cell's ``phi1 = v1 / tot`` and ``t_laid = ts / tot`` where it
+    holds more than ``tiny`` (``tot = v1 + v2``; NaN elsewhere) and ``fill = tot / cell``
+    where it has room (NaN inside the floor).  One compiled pass over the deposit: the
+    frames' arrays at the cost of writing them."""
+    ny, nx = vol1.shape
+    for j in range(ny):
+        for i in range(nx):
+            v1[j, i] = vol1[j, i]
+            v2[j, i] = vol2[j, i]
+            ts[j, i] = tsum[j, i]
+    colv = colvol.copy()
+    tp = top.copy()
+    for i in range(nx):
+        _push(i, layer1[i], layer2[i], layert[i], v1, v2, ts, cap, colv, tp)
+    if not views:
+        return
+    for j in range(ny):
+        for i in range(nx):
+            tot = v1[j, i] + v2[j, i]
+            if tot > tiny:
+                phi1[j, i] = v1[j, i] / tot
+                t_laid[j, i] = ts[j, i] / tot
+            else:
+                phi1[j, i] = np.nan
+                t_laid[j, i] = np.nan
+            fill[j, i] = tot / cell if cap[j, i] > 0.0 else np.nan
+
+
+def _cell_books(ny, nx):
+    """``vol1, vol2, tsum, cap``: four zeroed (ny, nx) views of one (ny, nx, 4) block.
+
+    A cell's four numbers share 32 aligned bytes, so the settling of a column's top cell
+    (:func:`exchange_all`) reads one cache line, not four lines of four arrays (measured:
+    half the time of the settling on the laboratory cell).  The values, and so every
+    result, are those of four separate arrays; the checkpoints hold copies.
+    """
+    raw = np.zeros(ny * nx * 4 + 4)
+    skip = (-raw.ctypes.data % 32) // 8  # numpy aligns to 16 bytes: start on 32
+    block = raw[skip: skip + ny * nx * 4].reshape(ny, nx, 4)
+    return tuple(block[:, :, k] for k in range(4))
+
+
 class Deposit:
     """Volumes laid in the silo cross-section, cell by cell.
 
@@ -213,10 +259,10 @@ class Deposit:
         self.layer_volume = 0.0 if stacked else self.surface_layer * self.dx
         self.surface_depth = self.surface_layer * self.dx if stacked else 0.0
         rows = np.arange(self.ny)[:, None] * self.dy
-        self.cap = self.dx * np.clip(rows + self.dy - self.floor[None, :], 0.0, self.dy)
-        self.vol1 = np.zeros((self.ny, self.nx))
-        self.vol2 = np.zeros((self.ny, self.nx))
-        self.tsum = np.zeros((self.ny, self.nx))
+        # the four books of a cell side by side (one cache line): a step settles each
+        # column's top cell, and four arrays would cost four scattered lines a column
+        self.vol1, self.vol2, self.tsum, self.cap = _cell_books(self.ny, self.nx)
+        self.cap[...] = self.dx * np.clip(rows + self.dy - self.floor[None, :], 0.0, self.dy)
         self.colvol = np.zeros(self.nx)
         self.top = np.zeros(self.nx, dtype=np.int64)
         self.layer1 = np.zeros(self.nx)
@@ -285,14 +331,15 @@ class Deposit:
         return None
 
     # --------------------------------------------------------------- views
-    def _merged(self):
-        """Copies of the stack with the surface layer laid on top."""
-        v1, v2, ts = self.vol1.copy(), self.vol2.copy(), self.tsum.copy()
-        colvol, top = self.colvol.copy(), self.top.copy()
-        for i in range(self.nx):
-            _push(i, self.layer1[i], self.layer2[i], self.layert[i], v1, v2, ts,
-                  self.cap, colvol, top)
-        return v1, v2, ts
+    def _merged(self, views=False):
+        """Copies of the stack with the surface layer laid on top (:func:`_merge_layer`);
+        with ``views`` also ``phi1, t_laid, fill`` as :meth:`fields` defines them."""
+        shape = (self.ny, self.nx)
+        out = [np.empty(shape) for _ in range(6 if views else 3)]
+        _merge_layer(self.vol1, self.vol2, self.tsum, self.cap, self.colvol, self.top,
+                     self.layer1, self.layer2, self.layert, 1e-9 * self.dx * self.dy,
+                     self.dx * self.dy, views, *out[:3], *(out[3:] if views else out[:3]))
+        return out
 
     @property
     def volume1(self):
@@ -304,13 +351,7 @@ class Deposit:
 
     def fields(self):
         """``phi1, phi2, fill, t_laid, volume1, volume2`` as (ny, nx) arrays."""
-        v1, v2, ts = self._merged()
-        tot = v1 + v2
-        with np.errstate(invalid="ignore", divide="ignore"):
-            occupied = tot > 1e-9 * self.dx * self.dy
-            phi1 = np.where(occupied, v1 / np.where(occupied, tot, 1.0), np.nan)
-            t_laid = np.where(occupied, ts / np.where(occupied, tot, 1.0), np.nan)
-            fill = np.where(self.cap > 0, tot / (self.dx * self.dy), np.nan)
+        v1, v2, _, phi1, t_laid, fill = self._merged(views=True)
         floor = 1.0 - self.cap / (self.dx * self.dy)
         return dict(phi1=phi1, phi2=1.0 - phi1, fill=fill, t_laid=t_laid,
                     volume1=v1, volume2=v2, floor=floor)
@@ -329,8 +370,9 @@ class Deposit:
 
     def totals(self):
         """Volume of each species in the deposit (stack and surface layer)."""
-        return (float(self.vol1.sum() + self.layer1.sum()),
-                float(self.vol2.sum() + self.layer2.sum()))
+        # summed as contiguous arrays: the order of numpy's pairwise sum, whatever the views
+        return (float(np.ascontiguousarray(self.vol1).sum() + self.layer1.sum()),
+                float(np.ascontiguousarray(self.vol2).sum() + self.layer2.sum()))
 
     def surface_height(self):
         """Height of the static surface over each column, from the bookkeeping."""

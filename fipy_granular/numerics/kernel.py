@@ -30,9 +30,9 @@ The step rules live in :mod:`.stepping`.
 import math
 
 from .._jit import njit
-from .stepping import flow_speeds
+from .stepping import flow_speeds, slab_fast_limit
 
-__all__ = ["downhill_angle", "exchange_rates", "face_directions", "update_surface",
+__all__ = ["downhill_angle", "angle_and_fast_limit", "exchange_rates", "face_directions", "update_surface",
            "phi_functions", "exponential_step", "exact_exchange", "exact_change",
            "flow_fluxes", "update_surface_flow", "exchange_rates_flow", "exact_exchange_flow",
            "exact_change_flow"]
@@ -62,6 +62,30 @@ def downhill_angle(h, dx, small_angle, out):
         t = max(sl, -sr, 0.0)
         out[i] = t if small_angle else math.atan(t)
     return out
+
+
+@njit(cache=True)
+def angle_and_fast_limit(h, R1, R2, dx, v, gamma, cfl, cfl_uphill, small_angle, out):
+    """:func:`downhill_angle` into ``out`` and :func:`.stepping.fast_dt`'s limit, same bits, one
+    pass: a face's slope divided once (times ``1 / dx`` for dx a power of two: the same number),
+    no ``atan(0)``, no ``R / (1 + tan^2)`` where R is below the fastest met."""
+    n = h.shape[0]
+    pow2, inv = math.frexp(dx)[0] == 0.5, 1.0 / dx
+    speed, nout, sr = 0.0, 1, 0.0  # sr: the slope of the face right of cell i (0 at the end)
+    for i in range(n - 1, -1, -1):
+        d = h[i] - h[i - 1] if i > 0 else 0.0
+        sl = 0.0 if i == 0 else (d * inv if pow2 else d / dx)
+        t = max(sl, -sr, 0.0)
+        out[i] = t if (small_angle or t == 0.0) else math.atan(t)
+        r = R1[i] + R2[i]
+        if not r <= 0.0:  # as fast_dt: cells holding grains (a NaN too)
+            if i > 0 and i < n - 1 and sl >= 0.0 and sr < 0.0:
+                nout = 2
+            if not r <= speed:  # r / (1 + t t) <= r: below the fastest, it cannot raise it
+                c = r if small_angle else r / (1.0 + t * t)
+                speed = c if c > speed else speed
+        sr = sl
+    return slab_fast_limit(dx, v, gamma, cfl, cfl_uphill, nout, speed)
 
 
 @njit(cache=True)

@@ -50,12 +50,12 @@ from ..._jit import njit
 from ...errors import ParameterError, check_count, check_positive, quote
 from ...numerics.deposit import Deposit, exchange_all, layer_composition
 from ...numerics.flow_state import hysteresis_stops, percolation_relax, percolation_transport
-from ...numerics.kernel import (downhill_angle, exact_exchange, exact_exchange_flow,
-                                exchange_rates, exchange_rates_flow, face_directions,
-                                update_surface, update_surface_flow)
+from ...numerics.kernel import (angle_and_fast_limit, downhill_angle, exact_exchange,
+                                exact_exchange_flow, exchange_rates, exchange_rates_flow,
+                                face_directions, update_surface, update_surface_flow)
 from ...numerics.state import SurfaceOnDeposit, start_surface
 from ...numerics.stepping import (BROKEN, FULL, OK, PAUSED, THETA_MAX, check_reference,
-                                  check_stepping, end_step, fast_dt, flow_fast_dt,
+                                  check_stepping, end_step, flow_fast_dt,
                                   flow_stable_dt, land_on, pour_speed, stable_dt)
 from ...physics.feed import Constant, Sine, Table, as_schedule
 from ...physics.flow import flow_law
@@ -131,7 +131,13 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
         (or -1).
     """
     n = h.shape[0]
-    downhill_angle(h, dx, small_angle, theta)
+    paper_fast = fast and fl[0] == 0.0
+    limit = 0.0
+    if paper_fast:  # the angle and the step's limit in one pass (the same bits)
+        limit = angle_and_fast_limit(h, R1, R2, dx, v, gamma, cfl, cfl_uphill, small_angle,
+                                     theta)
+    else:
+        downhill_angle(h, dx, small_angle, theta)
     layer_composition(layer1, layer2, vol1, vol2, top, surface_depth, R1, R2, phi1)
     if fl[0] != 0.0:
         thick = fl[1] != 0.0
@@ -156,9 +162,8 @@ def _begin_step(h, R1, R2, layer1, layer2, layert, vol1, vol2, tsum, cap, colvol
             for i in range(n):
                 q1[i] = G1[i] * dt * dx
                 q2[i] = G2[i] * dt * dx
-    elif fast:
-        dt = land_on(t, min(fast_dt(h, R1, R2, dx, v, gamma, cfl, cfl_uphill, small_angle),
-                            dt_max), t_end)
+    elif paper_fast:
+        dt = land_on(t, min(limit, dt_max), t_end)
         _step_rates(fp, t, dt, J)
         exact_exchange(h, theta, phi1, R1, R2, table, THETA_MAX, lam, dt, dx, v, J[0], J[1],
                        q1, q2)
