@@ -23,15 +23,19 @@ the numbers are upper bounds.
 
 Run:  python benchmarks/bench_lab.py [--repeat N] [--split] [--keep DIR]
 
-Measured here (load average about 5 to 6, five other jobs on the 2 cores): the job 187 s,
-stepping 111 s, 251 MB.  (A parallel settling of the columns on 2 threads was measured 30
-times slower than one thread's loop under that load and taken out: README, "One core".)
+Measured here, old code (960be63) and new back to back at load average about 2: the job
+98.5 s then 74.2 s, stepping 63.3 s then 48.5 s (81 then 62 ns per cell and step), 251 MB
+(README, "The laboratory cell, issue 18").  The CPU time of the job is printed too: on a
+shared machine it is the figure the others' load inflates least.  (A parallel settling of
+the columns on 2 threads was measured 30 times slower than one thread's loop under load and
+taken out: README, "One core".)
 """
 
 import argparse
 import collections
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -79,15 +83,18 @@ def cli_run(work, tag="run"):
     cfg.write_text(CONFIG)
     out = work / f"{tag}-out"
     t0 = time.perf_counter()
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run([sys.executable, "-m", "fipy_granular", "run", str(cfg), "-o",
                            str(out), "--overwrite", "--quiet"], capture_output=True, text=True,
                           cwd=ROOT)  # this checkout's package
     wall = time.perf_counter() - t0
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     if proc.returncode != 0:
         sys.exit(f"the run failed ({proc.returncode}): {proc.stderr.strip()[-400:]}")
     total, kinds = disk(out)
     metrics = json.loads((out / "metrics.json").read_text())
-    return dict(wall=wall, disk=total, kinds=kinds, stepping=metrics["wall_time_s"],
+    return dict(wall=wall, cpu=cpu, disk=total, kinds=kinds, stepping=metrics["wall_time_s"],
                 steps=metrics["steps"])
 
 
@@ -101,6 +108,8 @@ def report(label, runs):
           f"({steps:,} steps of {NX} cells, {ns:.1f} ns per cell and step), "
           f"disk {size / 1e6:.1f} MB (target < {DISK_TARGET / 1e6:g} MB); median of "
           f"{len(runs)} run(s), walls {', '.join(format(r['wall'], '.1f') for r in runs)} s")
+    print(f"  CPU time of the job (user + system; what a shared machine's load inflates least): "
+          f"{statistics.median(r['cpu'] for r in runs):.1f} s")
     print("  disk by type: " + ", ".join(f"{k} {v / 1e6:.1f} MB" for k, v in
                                          runs[-1]["kinds"].most_common()))
     return wall, step
