@@ -24,8 +24,9 @@ the numbers are upper bounds.
 Run:  python benchmarks/bench_lab.py [--repeat N] [--split] [--keep DIR]
 
 Measured here, old code (960be63) and new back to back at load average about 2: the job
-98.5 s then 74.2 s, stepping 63.3 s then 48.5 s (81 then 62 ns per cell and step), 251 MB
-(README, "The laboratory cell, issue 18").  The CPU time of the job is printed too: on a
+98.5 s then 74.2 s, stepping 63.3 s then 48.5 s (81 then 62 ns per cell and step); new
+first, 72.4 s against 81.2 s (stepping 44.9 s against 52.6 s); 251 MB (README, "The
+laboratory cell, issue 18").  The CPU time of the job is printed too: on a
 shared machine it is the figure the others' load inflates least.  (A parallel settling of
 the columns on 2 threads was measured 30 times slower than one thread's loop under load and
 taken out: README, "One core".)
