@@ -22,7 +22,6 @@ import subprocess
 import sys
 from contextlib import redirect_stderr, redirect_stdout
 
-import numpy as np
 import pytest
 
 import fipy_granular as fg
