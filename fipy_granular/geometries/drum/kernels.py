@@ -48,6 +48,33 @@ def arc_inside(b, width, rot, a0):
             + _overlap(u, u + width, _TWO_PI, _TWO_PI + 2.0 * a0))
 
 
+@njit(cache=True, inline="always")
+def _give_rising(vol1, vol2, sub1, sub2, up_ptr, up_col, up_w, i, j, fr):
+    """The share ``fr`` of bed cell ``(i, j)`` leaving on the rising side, given to the bottom
+    of the store's columns ``up_col[up_ptr[i]:up_ptr[i + 1]]`` by the weights ``up_w`` (the
+    last column takes the remainder: nothing is lost to round-off)."""
+    x1 = vol1[i, j] * fr
+    x2 = vol2[i, j] * fr
+    vol1[i, j] = vol1[i, j] - x1 if fr < 1.0 else 0.0
+    vol2[i, j] = vol2[i, j] - x2 if fr < 1.0 else 0.0
+    p0 = up_ptr[i]
+    p1 = up_ptr[i + 1]
+    r1 = x1
+    r2 = x2
+    for p in range(p0, p1):
+        k = up_col[p]
+        if p == p1 - 1:
+            y1 = r1
+            y2 = r2
+        else:
+            y1 = x1 * up_w[p]
+            y2 = x2 * up_w[p]
+        r1 -= y1
+        r2 -= y2
+        sub1[k] += y1
+        sub2[k] += y2
+
+
 @njit(cache=True)
 def _sweep_overlap(lo, length, j, dphi):
     """Length of the angular interval ``[lo, lo + length)`` (mod 2 pi) inside cell j."""
@@ -332,26 +359,7 @@ def drum_advance(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2,
                     continue
                 inside = arc_inside(j * dphi, dphi, rot0, a0[i])
                 fr = ov / inside if inside > ov else 1.0
-                x1 = vol1[i, j] * fr
-                x2 = vol2[i, j] * fr
-                vol1[i, j] = vol1[i, j] - x1 if fr < 1.0 else 0.0
-                vol2[i, j] = vol2[i, j] - x2 if fr < 1.0 else 0.0
-                p0 = up_ptr[i]
-                p1 = up_ptr[i + 1]
-                r1 = x1
-                r2 = x2
-                for p in range(p0, p1):
-                    k = up_col[p]
-                    if p == p1 - 1:
-                        y1 = r1
-                        y2 = r2
-                    else:
-                        y1 = x1 * up_w[p]
-                        y2 = x2 * up_w[p]
-                    r1 -= y1
-                    r2 -= y2
-                    sub1[k] += y1
-                    sub2[k] += y2
+                _give_rising(vol1, vol2, sub1, sub2, up_ptr, up_col, up_w, i, j, fr)
             # falling side: the material at [-a0 - rot1, -a0 - rot0) enters, filled from the store
             lo = (-a0[i] - rot1) % _TWO_PI
             j0 = int(lo / dphi)

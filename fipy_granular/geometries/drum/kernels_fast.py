@@ -32,7 +32,7 @@ from ...numerics.flow_state import hysteresis_stops, percolation_relax
 from ...numerics.kernel import exact_change, exact_change_flow
 from ...numerics.stepping import (BROKEN, OK, PAUSED, drum_fast_dt, drum_limit, flow_speeds,
                                   land_on)
-from .kernels import _normalise, _settle, _take, _take_store
+from .kernels import _give_rising, _normalise, _settle, _take, _take_store
 from .kernels_flow import _percolation_fluxes, _store_fluxes
 
 __all__ = ["drum_advance_fast"]
@@ -91,26 +91,7 @@ def _cross_fast(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2, a0, area, up_ptr, up
             inside = (_overlap(cl, cl + dphi, bed0, sweep)
                       + _overlap(cl, cl + dphi, bed0 + _TWO_PI, sweep + _TWO_PI))
             fr = ov / inside if inside > ov else 1.0
-            x1 = vol1[i, j] * fr
-            x2 = vol2[i, j] * fr
-            vol1[i, j] = vol1[i, j] - x1 if fr < 1.0 else 0.0
-            vol2[i, j] = vol2[i, j] - x2 if fr < 1.0 else 0.0
-            p0 = up_ptr[i]
-            p1 = up_ptr[i + 1]
-            r1 = x1
-            r2 = x2
-            for p in range(p0, p1):
-                k = up_col[p]
-                if p == p1 - 1:
-                    y1 = r1
-                    y2 = r2
-                else:
-                    y1 = x1 * up_w[p]
-                    y2 = x2 * up_w[p]
-                r1 -= y1
-                r2 -= y2
-                sub1[k] += y1
-                sub2[k] += y2
+            _give_rising(vol1, vol2, sub1, sub2, up_ptr, up_col, up_w, i, j, fr)
         # falling side: [-a0 - rot1, -a0 - rot0) enters, filled from the store
         lo = _wrap(-a - rot1)
         jj = int(lo * inv_dphi)
