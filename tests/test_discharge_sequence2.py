@@ -95,6 +95,24 @@ def test_an_interrupted_discharge_resumes_bit_for_bit_without_its_fill(small_fil
     _same_checkpoints(twin, ref)
 
 
+def test_the_printed_resume_command_resumes_a_discharge_started_with_options(
+        small_fill, tmp_path, monkeypatch, capsys):
+    """``discharge RUN -o OUT --outlet-width 6`` stopped: the command it prints, ``discharge
+    RUN -o OUT --resume`` without the option, resumes OUT's own config with RUN still there
+    (a stranger's probe: 'made by a different config', exit 2), bit for bit."""
+    fill, ref, out = tmp_path / "fill", tmp_path / "ref", tmp_path / "out"
+    shutil.copytree(small_fill, fill)
+    args = ["discharge", str(fill), "--outlet-width", "6", "--quiet"]
+    assert main([*args, "-o", str(ref)]) == 0
+    monkeypatch.setattr(job, "Controller", _StopAfter)
+    assert main([*args, "-o", str(out)]) == 130
+    monkeypatch.undo()
+    assert f"fipy-granular discharge {fill} -o {out} --resume" in capsys.readouterr().err
+    assert not load_checkpoint(out / "checkpoint.npz")[1]["complete"]
+    assert main(["discharge", str(fill), "-o", str(out), "--resume", "--quiet"]) == 0
+    _same_checkpoints(out, ref)
+
+
 def test_a_resume_through_the_discharge_command_names_the_moved_fill(small_fill, tmp_path,
                                                                      capsys):
     """With an option (a config to compare with OUT's) the gone RUN is read, and named;

@@ -50,8 +50,9 @@ def config_of(args):
 
     A discharge never writes into the fill's directory: an OUT inside RUN is a
     ValueError (one line, exit status 2).  A ``--resume`` without options of a
-    discharge of RUN whose RUN is gone gives no config (None): OUT's own
-    (its copy of its fill, ``fill.npz``) is resumed.
+    discharge of RUN (the command its interruption prints) gives no config
+    (None): OUT's own, with the options it was started with and its copy of its
+    fill (``fill.npz``), is resumed, whether RUN is still there or not.
     """
     out, fill = Path(args.output), Path(args.fill)
     if out.resolve() == fill.resolve() or fill.resolve() in out.resolve().parents:
@@ -75,12 +76,11 @@ def config_of(args):
 
 
 def _stands_alone(out, fill):
-    """Whether OUT is a discharge of RUN (its config names it) that holds its copy of RUN while
-    RUN is gone."""
+    """Whether OUT is a discharge of RUN (its config names it) that holds its copy of RUN."""
     from ...config.files import read_toml
     from ...errors import ConfigError
     from .fill import SNAPSHOT, fill_path
-    if fill.exists() or not (out / SNAPSHOT).is_file():
+    if not (out / SNAPSHOT).is_file():
         return False
     try:
         named = read_toml(out / "config.toml")["discharge"]["fill"]
