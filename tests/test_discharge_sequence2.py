@@ -258,3 +258,26 @@ def test_a_cylinders_discharge_stands_alone_too(tmp_path, capsys):
     shutil.rmtree(fill)
     assert main(["info", str(out)]) == 0 and capsys.readouterr().out == want
     assert main(["redraw", str(out), "--quiet"]) == 0
+
+
+@pytest.mark.parametrize("rate", [10.0, 1.0, 0.1])
+def test_the_dry_runs_steps_follow_a_low_rate(small_fill, tmp_path, rate):
+    """At a low rate the surface flow's step, not the advection's, sets the steps (a
+    stranger's probe: 450 estimated at every rate, 597, 1,198 and 8,880 taken). The estimate
+    lets grains roll throughout; this small fill's surface rests part of the time (3.6x
+    fewer steps at rate 0.1; 0.9-1.2x in the probe's 30 d silo): within 4x both ways."""
+    from fipy_granular.config.api import estimate
+    cfg = {"discharge": {"fill": str(small_fill), "outlet_width": 6.0, "rate": rate},
+           "run": {"vtk": False, "pictures": False}}
+    want = estimate(resolve(cfg))["steps"]
+    got = run_job(cfg, output=tmp_path / "out", quiet=True)["steps"]
+    assert 1 / 4 <= want / got <= 4, (want, got)
+
+
+def test_a_discharge_that_cannot_finish_is_refused_naming_the_rate(small_fill):
+    """``beverloo_c = 1e-9``: a rate of 1e-8 v d and some 1e11 steps, refused up front (it ran
+    for ten minutes and more)."""
+    with pytest.raises(ConfigError) as info:
+        resolve({"discharge": {"fill": str(small_fill), "beverloo_c": 1e-9}})
+    msg = str(info.value)
+    assert "\n" not in msg and "time steps, more than 2e+09" in msg and "discharge.rate" in msg

@@ -187,8 +187,9 @@ def resolve(cfg, fill):
     if est["steps"] > lim["steps"]:
         key = "run.duration" if r["duration"] is not None else f"{rk}.fraction"
         raise ConfigError(f"{key} = {quote(r[key.split('.')[1]])}: about {est['steps']:.3g} "
-                          f"time steps, more than {lim['steps']:g} (a wider outlet or a larger "
-                          "cfl takes fewer)")
+                          f"time steps, more than {lim['steps']:g} (a wider outlet, a larger "
+                          f"rate (discharge.rate or the Beverloo keys; now "
+                          f"{plan(cfg, fill)['rate']:.3g} v d) or a larger cfl takes fewer)")
 
 
 def _check_cylinder(cfg, c, radius, k):
@@ -277,6 +278,13 @@ def estimate(cfg, fill):
     per_cell = float(np.max(np.maximum(np.maximum(U_in, U_out),
                                        np.maximum(W_in, W_out)) / vol))
     out["steps"] = int(math.ceil(p["until"] * per_cell / r["cfl"]))
+    if c["surface_flow"]:  # the surface flow's step (surface.surface_dt) where grains roll:
+        # its outflow limit (one outflow face). The advection's steps do not grow at a low
+        # rate, the surface flow's do (as 1/Q); measured 0.7-1.2 of the steps taken
+        from ...numerics.stepping import slab_fast_limit
+        from .surface import FAST_CFL, FAST_UPHILL
+        dt = slab_fast_limit(dx, fill.v / (fill.gamma * d), 1.0, FAST_CFL, FAST_UPHILL, 1, 0.0)
+        out["steps"] = max(out["steps"], int(math.ceil(p["until"] / dt)))
     out["checkpoint_bytes"] = (2 * 8 * fill.nx * fill.ny + 2 * 8 * fill.nx
                                + 4 * 8 * (RECORDS + 1) + 4096)
     if not is_combined(cfg):  # its own copy of its fill (fill.npz: two volumes, the floor)
