@@ -116,3 +116,21 @@ def test_the_default_grid_is_nearer_the_fine_one():
     coarse, default = abs(waves[50] - waves[400]), abs(waves[200] - waves[400])
     assert default < 0.5 * coarse
     assert default / waves[400] < 0.04  # the table's 2.5%, with room for the rows' quantum
+
+
+@pytest.mark.parametrize("kind, section, key, size, cells", [
+    ("silo", "silo", "length", 375.0, ("nx", 750)),
+    ("cylinder", "cylinder", "radius", 300.0, ("nr", 600))])
+def test_an_init_file_with_its_size_edited_gets_its_own_grid(kind, section, key, size, cells):
+    """``fipy-granular init`` shows the derived grid commented (a stranger's trial: it wrote
+    ``nx = 200`` as a key, so an edited length kept 1.9-grain cells); the example itself
+    resolves to the default config."""
+    import re
+    import tomllib
+    from fipy_granular.config.api import example_toml
+    text = example_toml(kind)
+    assert re.search(rf"^# {cells[0]} = 200  #", text, re.M), text
+    assert config_hash(resolve(tomllib.loads(text))) == config_hash(resolve(
+        {} if kind == "silo" else {kind: {}}))
+    edited = re.sub(rf"^{key} = [0-9.]+", f"{key} = {size}", text, flags=re.M)
+    assert resolve(tomllib.loads(edited))[section][cells[0]] == cells[1]

@@ -145,8 +145,9 @@ def _lab_value(value):
     return f"{value:.6g}"
 
 
-def to_toml(cfg, comments=True):
-    """A resolved config as TOML text (units as comments).
+def to_toml(cfg, comments=True, derived=()):
+    """A resolved config as TOML text (units as comments; the ``"section.key"`` names in
+    ``derived`` written as comments: values the config derives when they are left out).
 
     A config that used physical units keeps its ``[units]`` table (the exact
     scales), its values in grain units, and, in comments, the same values in
@@ -177,7 +178,8 @@ def to_toml(cfg, comments=True):
             phys = physical.get(f"{section}.{key}")
             lab = f" (= {_lab_value(phys['value'])} {phys['unit']})" if phys else ""
             tail = f"  # {help_text}{lab}" if comments else ""
-            lines.append(f"{key} = {_toml_value(value)}{tail}")
+            mark = "# " if f"{section}.{key}" in derived else ""
+            lines.append(f"{mark}{key} = {_toml_value(value)}{tail}")
         lines.append("")
     if "units" in cfg:
         lines.append("[units]  # the physical scales (SI), exactly")
@@ -200,4 +202,10 @@ def example_toml(kind=DEFAULT):
             "# Lengths in grain sizes d = v/gamma, times in 1/gamma, rates in units of gamma,\n"
             "# influxes in v d.  Keys left out take the defaults shown here; the [mixture]\n"
             "# keys default to the preset's values.  `fipy-granular presets` lists presets.\n\n")
-    return head + to_toml(cfg)
+    # the keys the config derives (the grid from the width...): shown, commented, so that an
+    # edited length still gets its own grid
+    _, schema = schema_of(cfg)
+    derived = {f"{sec}.{key}" for sec, keys in schema.items() if sec in cfg
+               for key, entry in keys.items()
+               if entry[1] is None and cfg[sec].get(key) is not None}
+    return head + to_toml(cfg, derived=derived)
