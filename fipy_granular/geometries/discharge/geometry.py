@@ -301,7 +301,12 @@ class DischargeGeometry(Geometry):
                 "discharge; " if "fill" in result and "discharge_steps" in result else "")
         return both + (f"{result['flow']} flow, discharged {num(o['discharged_fraction'])} of "
                        f"the fill; outlet phi1 CV {num(o['cv'])}, within 10% of the fill's mean "
-                       f"until {num(o['fraction_within_10pc'])} had left")
+                       f"until {_percent(o['fraction_within_10pc'])} of it had left")
+
+
+def _percent(x):
+    """A share as a percentage (``None`` when not measured)."""
+    return "none" if x is None else f"{100 * x:.3g}%"
 
 
 def _check_renewal(cfg, fill_cfg):
