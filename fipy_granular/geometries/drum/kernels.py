@@ -49,6 +49,22 @@ def arc_inside(b, width, rot, a0):
 
 
 @njit(cache=True, inline="always")
+def _slides(h, af, slide, beta, ds, R1, R2, lay1, lay2, sub1, sub2, layer_volume):
+    """The slides: a column steeper than ``slide`` over its lower neighbour sets half its
+    excess (over the chord's ``beta``) rolling, settled out of the store (what the
+    exchange's rates cannot erode fast enough; docs/model.md, section 5.3)."""
+    n = R1.shape[0]
+    rise = math.tan(slide - beta) * ds
+    for k in range(1, n):
+        if af[k] > slide:
+            excess = 0.5 * (h[k] - h[k - 1] - rise) * ds
+            if excess > 0.0:
+                o1, o2 = _settle(k, excess, 0.0, lay1, lay2, sub1, sub2, layer_volume)
+                R1[k] += o1 / ds
+                R2[k] += o2 / ds
+
+
+@njit(cache=True, inline="always")
 def _give_rising(vol1, vol2, sub1, sub2, up_ptr, up_col, up_w, i, j, fr):
     """The share ``fr`` of bed cell ``(i, j)`` leaving on the rising side, given to the bottom
     of the store's columns ``up_col[up_ptr[i]:up_ptr[i + 1]]`` by the weights ``up_w`` (the
@@ -322,14 +338,7 @@ def drum_advance(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2,
         lay2[0] += dt * F2[0]
         # ---- slides: a column steeper than ``slide`` over its lower neighbour sets
         # half its excess rolling (what the exchange's rates cannot erode fast enough)
-        rise = math.tan(slide - beta) * ds
-        for k in range(1, n):
-            if af[k] > slide:
-                excess = 0.5 * (h[k] - h[k - 1] - rise) * ds
-                if excess > 0.0:
-                    o1, o2 = _settle(k, excess, 0.0, lay1, lay2, sub1, sub2, layer_volume)
-                    R1[k] += o1 / ds
-                    R2[k] += o2 / ds
+        _slides(h, af, slide, beta, ds, R1, R2, lay1, lay2, sub1, sub2, layer_volume)
         # ---- store advection: out of the donor proportionally, into the layer and store
         for k in range(1, n):
             if Q1[k] == 0.0 and Q2[k] == 0.0:

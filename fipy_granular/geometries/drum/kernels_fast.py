@@ -32,7 +32,7 @@ from ...numerics.flow_state import hysteresis_stops, percolation_relax
 from ...numerics.kernel import exact_change, exact_change_flow
 from ...numerics.stepping import (BROKEN, OK, PAUSED, drum_fast_dt, drum_limit, flow_speeds,
                                   land_on)
-from .kernels import _give_rising, _normalise, _settle, _take, _take_store
+from .kernels import _give_rising, _normalise, _settle, _slides, _take, _take_store
 from .kernels_flow import _percolation_fluxes, _store_fluxes
 
 __all__ = ["drum_advance_fast"]
@@ -218,14 +218,7 @@ def drum_advance_fast(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2,
         lay1[0] += dt * F1[0]
         lay2[0] += dt * F2[0]
         # ---- slides (the reference step's rule)
-        rise = math.tan(slide - beta) * ds
-        for k in range(1, n):
-            if af[k] > slide:
-                excess = 0.5 * (h[k] - h[k - 1] - rise) * ds
-                if excess > 0.0:
-                    o1, o2 = _settle(k, excess, 0.0, lay1, lay2, sub1, sub2, layer_volume)
-                    R1[k] += o1 / ds
-                    R2[k] += o2 / ds
+        _slides(h, af, slide, beta, ds, R1, R2, lay1, lay2, sub1, sub2, layer_volume)
         # ---- store advection (off unless ``advect``)
         if advect:
             for k in range(1, n):

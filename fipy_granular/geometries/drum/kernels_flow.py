@@ -39,8 +39,8 @@ from ...numerics.flow_state import hysteresis_stops, percolation_relax
 from ...numerics.kernel import exchange_rates_flow
 from ...numerics.stepping import (BROKEN, OK, PAUSED, drum_limit, flow_speeds, flow_stable_dt,
                                   land_on)
-from .kernels import (_give_rising, _normalise, _settle, _sweep_overlap, _take, _take_store,
-                      arc_inside)
+from .kernels import (_give_rising, _normalise, _settle, _slides, _sweep_overlap, _take,
+                      _take_store, arc_inside)
 
 __all__ = ["drum_advance_flow"]
 
@@ -221,14 +221,7 @@ def drum_advance_flow(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2,
         lay1[0] += dt * F1[0]
         lay2[0] += dt * F2[0]
         # ---- slides (the thin step's rule)
-        rise = math.tan(slide - beta) * ds
-        for k in range(1, n):
-            if af[k] > slide:
-                excess = 0.5 * (h[k] - h[k - 1] - rise) * ds
-                if excess > 0.0:
-                    o1, o2 = _settle(k, excess, 0.0, lay1, lay2, sub1, sub2, layer_volume)
-                    R1[k] += o1 / ds
-                    R2[k] += o2 / ds
+        _slides(h, af, slide, beta, ds, R1, R2, lay1, lay2, sub1, sub2, layer_volume)
         # ---- store advection: out of the donor proportionally, into the layer and store
         for k in range(1, n):
             if Q1[k] == 0.0 and Q2[k] == 0.0:
