@@ -49,6 +49,19 @@ def arc_inside(b, width, rot, a0):
 
 
 @njit(cache=True, inline="always")
+def _fill_falling(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2, dn_ptr, dn_col, dn_w, i, j,
+                  target, ds):
+    """Bed cell ``(i, j)`` entering on the falling side gets ``target`` of volume from the
+    store's columns ``dn_col[dn_ptr[i]:dn_ptr[i + 1]]`` by the weights ``dn_w`` (each column's
+    store, then its layer, then its rolling grains: :func:`_take`)."""
+    for p in range(dn_ptr[i], dn_ptr[i + 1]):
+        k = dn_col[p]
+        y1, y2 = _take(k, target * dn_w[p], sub1, sub2, lay1, lay2, R1, R2, ds)
+        vol1[i, j] += y1
+        vol2[i, j] += y2
+
+
+@njit(cache=True, inline="always")
 def _slides(h, af, slide, beta, ds, R1, R2, lay1, lay2, sub1, sub2, layer_volume):
     """The slides: a column steeper than ``slide`` over its lower neighbour sets half its
     excess (over the chord's ``beta``) rolling, settled out of the store (what the
@@ -380,11 +393,8 @@ def drum_advance(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2,
                 target = min(A * ov / dphi, A - vol1[i, j] - vol2[i, j])
                 if target <= 0.0:
                     continue
-                for p in range(dn_ptr[i], dn_ptr[i + 1]):
-                    k = dn_col[p]
-                    y1, y2 = _take(k, target * dn_w[p], sub1, sub2, lay1, lay2, R1, R2, ds)
-                    vol1[i, j] += y1
-                    vol2[i, j] += y2
+                _fill_falling(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2, dn_ptr, dn_col, dn_w,
+                              i, j, target, ds)
         for k in range(n):
             _normalise(k, lay1, lay2, sub1, sub2, layer_volume)
         t = t_new

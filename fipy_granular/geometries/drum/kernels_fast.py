@@ -32,7 +32,7 @@ from ...numerics.flow_state import hysteresis_stops, percolation_relax
 from ...numerics.kernel import exact_change, exact_change_flow
 from ...numerics.stepping import (BROKEN, OK, PAUSED, drum_fast_dt, drum_limit, flow_speeds,
                                   land_on)
-from .kernels import _give_rising, _normalise, _settle, _slides, _take, _take_store
+from .kernels import _fill_falling, _give_rising, _normalise, _settle, _slides, _take_store
 from .kernels_flow import _percolation_fluxes, _store_fluxes
 
 __all__ = ["drum_advance_fast"]
@@ -107,11 +107,8 @@ def _cross_fast(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2, a0, area, up_ptr, up
             target = min(A * ov * inv_dphi, A - vol1[i, j] - vol2[i, j])
             if target <= 0.0:
                 continue
-            for p in range(dn_ptr[i], dn_ptr[i + 1]):
-                k = dn_col[p]
-                y1, y2 = _take(k, target * dn_w[p], sub1, sub2, lay1, lay2, R1, R2, ds)
-                vol1[i, j] += y1
-                vol2[i, j] += y2
+            _fill_falling(vol1, vol2, sub1, sub2, lay1, lay2, R1, R2, dn_ptr, dn_col, dn_w,
+                          i, j, target, ds)
 
 
 @njit(cache=True)
