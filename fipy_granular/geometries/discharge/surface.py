@@ -45,7 +45,8 @@ from ...numerics.stepping import THETA_MAX, fast_dt
 from .bounds import column_sums
 from .kernels import _pull_top, _push_top
 
-__all__ = ["surface_step", "surface_dt", "seed_avalanches", "FAST_CFL", "FAST_UPHILL"]
+__all__ = ["surface_step", "surface_dt", "seed_avalanches", "lift_layer", "FAST_CFL",
+           "FAST_UPHILL"]
 
 #: the fill's default step control of ``stepping = "fast"`` (the silo's fast_cfl, fast_uphill)
 FAST_CFL, FAST_UPHILL = 1.0, 0.8
@@ -109,6 +110,33 @@ def surface_dt(m1, m2, R1, R2, dx, v, gamma, small_angle, h, base, lim):
     return fast_dt(h, R1, R2, dx, v, gamma, FAST_CFL, FAST_UPHILL, small_angle)
 
 
+#: ``area`` of :func:`lift_layer` on the slab (none: every column's layer is ``layer_volume``)
+_SLAB = np.zeros(0)
+
+
+@njit(cache=True)
+def lift_layer(m1, m2, layer_volume, area, lim, layer1, layer2, layert, colvol, top):
+    """Lift the surface layer off each column's top (``layer_volume``, times ``area[i]`` on
+    rings; ``area`` empty on the slab) into ``layer_a``, and sum what stays: ``colvol`` and
+    the top holding row ``top`` of each column (row by row, each column from the floor up;
+    the rows from ``lim[0]`` up hold nothing)."""
+    nx = m1.shape[1]
+    for i in range(nx):
+        vol = layer_volume if area.shape[0] == 0 else layer_volume * area[i]
+        l1, l2 = _pull_top(m1, m2, i, vol, lim)
+        layer1[i] = l1
+        layer2[i] = l2
+        layert[i] = 0.0
+        colvol[i] = 0.0
+        top[i] = 0
+    for j in range(lim[0]):
+        for i in range(nx):
+            c = m1[j, i] + m2[j, i]
+            colvol[i] += c
+            if c > 0.0:
+                top[i] = j
+
+
 @njit(cache=True)
 def surface_step(m1, m2, cap, R1, R2, dx, dt, t, table, lam, v, small_angle, layer_volume,
                  h, theta, phi1, q1, q2, G1, G2, layer1, layer2, layert, colvol, top, tsum,
@@ -120,19 +148,7 @@ def surface_step(m1, m2, cap, R1, R2, dx, dt, t, table, lam, v, small_angle, lay
     Returns the column that overflowed the silo's top (-1: none).
     """
     nx = m1.shape[1]
-    for i in range(nx):
-        l1, l2 = _pull_top(m1, m2, i, layer_volume, lim)
-        layer1[i] = l1
-        layer2[i] = l2
-        layert[i] = 0.0
-        colvol[i] = 0.0
-        top[i] = 0
-    for j in range(lim[0]):  # row by row (each column summed from the floor up, as before)
-        for i in range(nx):
-            c = m1[j, i] + m2[j, i]
-            colvol[i] += c
-            if c > 0.0:
-                top[i] = j
+    lift_layer(m1, m2, layer_volume, _SLAB, lim, layer1, layer2, layert, colvol, top)
     for i in range(nx):
         h[i] = (colvol[i] + layer1[i] + layer2[i]) / dx + base[i]
     downhill_angle(h, dx, small_angle, theta)

@@ -23,7 +23,7 @@ from ...numerics.rings import exact_exchange, update_surface
 from ...numerics.stepping import THETA_MAX, fast_dt_rings
 from .bounds import column_sums
 from .kernels import _pull_top, _push_top
-from .surface import FAST_CFL, FAST_UPHILL
+from .surface import FAST_CFL, FAST_UPHILL, lift_layer
 
 __all__ = ["seed_rings", "surface_dt_rings", "surface_step_rings"]
 
@@ -88,19 +88,7 @@ def surface_step_rings(m1, m2, cap, R1, R2, dr, dt, table, lam, v, small_angle, 
     """:func:`.surface.surface_step` on rings; ``layer`` the surface layer's thickness.
     Returns the ring that overflowed the silo's top (-1: none)."""
     ny, nx = m1.shape
-    for i in range(nx):
-        l1, l2 = _pull_top(m1, m2, i, layer * area[i], lim)
-        layer1[i] = l1
-        layer2[i] = l2
-        layert[i] = 0.0
-        colvol[i] = 0.0
-        top[i] = 0
-    for j in range(lim[0]):  # row by row (each column summed from the floor up, as before)
-        for i in range(nx):
-            c = m1[j, i] + m2[j, i]
-            colvol[i] += c
-            if c > 0.0:
-                top[i] = j
+    lift_layer(m1, m2, layer, area, lim, layer1, layer2, layert, colvol, top)
     for i in range(nx):
         h[i] = (colvol[i] + layer1[i] + layer2[i]) / area[i] + base[i]
     downhill_angle(h, dr, small_angle, theta)
