@@ -44,7 +44,8 @@ def _parser():
                    help="continue the run in DIR from its last checkpoint")
     r.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     r.add_argument("--force", action="store_true",
-                   help="run even a run whose stepping would take more than a week")
+                   help="run even a run whose stepping would take more than a week, or "
+                        "whose output's upper bound exceeds the free disk")
     r.add_argument("--dry-run", action="store_true",
                    help="print what the run would cost (cells, steps, memory, disk, time) "
                         "and stop")

@@ -407,8 +407,28 @@ def test_a_run_whose_output_cannot_fit_on_the_disk_is_refused(tmp_path, small, c
     out = tmp_path / "out"
     assert main(["run", str(small), "-o", str(out), "--quiet"]) == 2
     err = one_line_error(capsys)
-    assert "run.frames = 5" in err and "GB free" in err
+    assert "run.frames = 5" in err and "GB free" in err and "--force" in err
     assert not out.exists()
+
+
+def test_force_runs_past_the_disk_estimate(tmp_path, small, capsys, monkeypatch):
+    """The disk estimate is an upper bound (uncompressed frames): ``--force`` runs anyway (a
+    stranger's probe: a run of 36 MB refused on 63 MB free, with no way past it)."""
+    import shutil
+    from collections import namedtuple
+    real = shutil.disk_usage
+    usage = namedtuple("usage", "total used free")
+    checked = []
+
+    def tiny(path):  # the check's call sees a nearly full disk; nothing else asks
+        checked.append(path)
+        return usage(10**9, 10**9 - 10**5, 10**5)
+    monkeypatch.setattr(shutil, "disk_usage", tiny)
+    out = tmp_path / "out"
+    assert main(["run", str(small), "-o", str(out), "--quiet", "--force"]) == 0, \
+        capsys.readouterr().err
+    monkeypatch.setattr(shutil, "disk_usage", real)
+    assert not checked and (out / "metrics.json").is_file()
 
 
 def test_the_python_api_never_writes_into_a_foreign_folder(tmp_path):

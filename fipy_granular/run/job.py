@@ -62,7 +62,9 @@ def _check_disk(cfg, out):
         raise ConfigError(f"run.frames = {cfg['run']['frames']!r}: the output may need "
                           f"{need / 1e9:.3g} GB (uncompressed), {probe} has "
                           f"{free / 1e9:.3g} GB free; lower "
-                          "run.frames, set run.vtk = false or choose another --output")
+                          "run.frames, set run.vtk = false, choose another --output, or give "
+                          "--force to try (compressed frames take less; a full disk later "
+                          "stops the run with its last good checkpoint)")
 
 
 #: the nominal cost of a step per surface cell (s): the compiled loops measure 30-70 ns
@@ -111,7 +113,8 @@ def run_job(cfg=None, output="silo-output", overwrite=False, resume=False, quiet
         No progress output.
     force : bool
         Run it even if its stepping would take more than a week (:data:`MAX_SECONDS` at
-        the nominal cost); without it such a run is refused before anything is built.
+        the nominal cost) or its output's upper bound exceeds the free disk; without it
+        such a run is refused before anything is built.
 
     Raises
     ------
@@ -143,7 +146,8 @@ def run_resolved(cfg, output="silo-output", overwrite=False, resume=False, quiet
         if not force:
             _check_time(cfg)
         model, plan = geometry_of(cfg).build(cfg)  # every check happens here, before any write
-        _check_disk(cfg, out)
+        if not force:
+            _check_disk(cfg, out)
     mode = "resume" if resume else ("overwrite" if overwrite else "new")
     with OutputDirectory(out, mode, kind="run"):
         if resume:
