@@ -49,3 +49,21 @@ def test_a_link_made_during_a_run_is_refused_not_written_through(tmp_path):
             atomic_write_text(out / "metrics.json", "{}\n")
         assert outside.read_bytes() == before
         assert not (out / "metrics.json").exists()
+
+
+def test_a_run_killed_before_its_first_checkpoint_says_how_to_start_again(tmp_path, capsys):
+    """kill -9 just after ``config.toml`` (a stranger's probe: ``--resume`` said only 'nothing
+    to resume', a new run 'give --overwrite'): the refusal names the way out, which works."""
+    from fipy_granular.cli import main
+    from fipy_granular.config.api import resolve, to_toml
+    out = tmp_path / "out"
+    cfg = resolve({"silo": {"length": 20.0, "nx": 40},
+                   "run": {"rise": 2.0, "frames": 1, "vtk": False, "pictures": False}})
+    with OutputDirectory(out, "new"):  # what the run had written when it was killed
+        atomic_write_text(out / "config.toml", to_toml(cfg))
+    assert main(["run", "--resume", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "starts again with --overwrite" in err, err
+    assert main(["run", str(out / "config.toml"), "-o", str(out), "--overwrite",
+                 "--quiet"]) == 0
+    assert (out / "metrics.json").is_file()

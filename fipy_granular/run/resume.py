@@ -8,6 +8,7 @@ frame times before a model is touched.
 """
 
 import math
+import os
 
 import numpy as np
 
@@ -80,8 +81,11 @@ def resume_state(cfg, out):
     cfg_path, ckpt = out / "config.toml", out / "checkpoint.npz"
     for path in (cfg_path, ckpt):
         if not path.is_file():
+            early = (path is ckpt and cfg_path.is_file() and not os.path.lexists(ckpt))
             raise ConfigError(f"resume = {str(out)!r}: {path.name} is missing there (or not a "
-                              "regular file); nothing to resume")
+                              "regular file); nothing to resume" +
+                              ("; a run stopped before its first checkpoint starts again "
+                               "with --overwrite" if early else ""))
     stored = load(cfg_path)
     if cfg is not None and config_hash(cfg) != config_hash(stored):
         raise CheckpointError(f"resume = {str(out)!r}: the checkpoint was made by a different "
