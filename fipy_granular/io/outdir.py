@@ -31,6 +31,7 @@ anything is written; a failing filesystem gives a
 
 import json
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -45,6 +46,17 @@ __all__ = ["OutputDirectory", "directory_state", "rewrite_ledger", "in_use"]
 _KINDS = ("run", "sweep")
 _MODES = ("new", "overwrite", "resume")
 _FOREIGN = "not a fipy-granular output directory; --overwrite cannot help, choose another --output"
+
+
+#: the temporary files of the marker and the ledger (``mkstemp``'s names, see
+#: :func:`~fipy_granular.io.atomic.atomic_write_bytes`): a kill while they were written
+_OWN_TEMPORARY = re.compile(r"\.(%s|%s)\.[a-z0-9_]{8}\.tmp" % (re.escape(MARKER),
+                                                              re.escape(LEDGER)))
+
+
+def _marker_temporaries(names):
+    """The names of ``names`` that are temporary files of the marker or the ledger."""
+    return sorted(n for n in names if _OWN_TEMPORARY.fullmatch(n))
 
 
 def directory_state(path):
@@ -64,6 +76,7 @@ def directory_state(path):
     if not stat.S_ISDIR(st.st_mode):
         return "file"
     entries = set(os.listdir(path)) - {LOCK_NAME}
+    entries -= set(_marker_temporaries(entries))  # a kill while the marker was written
     if not entries or (MARKER in entries and entries <= {MARKER, LEDGER}
                        and read_marker(path) is not None):
         return "empty"
@@ -268,6 +281,12 @@ class OutputDirectory:
 
     # ------------------------------------------------------------ protocol
     def _write_marker(self):
+        for name in _marker_temporaries(os.listdir(self.path)):  # left by a kill
+            try:
+                os.unlink(self.path / name)
+                self.removed.append(self.path / name)
+            except OSError:
+                pass
         text = json.dumps({"written_by": "fipy_granular", "version": _version(),
                            "kind": self.kind, "ledger": True}) + "\n"
         atomic_write_text(self.path / MARKER, text, keep="nothing else was written")
