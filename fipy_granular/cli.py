@@ -347,9 +347,36 @@ def _steady_summary(prof, mix, args):
 
 def main(argv=None):
     """Entry point; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    hook = sys.unraisablehook
+    sys.unraisablehook = _unraisable
+    try:
+        return _main(argv)
+    finally:
+        sys.unraisablehook = hook
+
+
+def _unraisable(info):
+    """A Ctrl-C that lands in a destructor (llvmlite's, while numba loads) cannot propagate:
+    Python would print it as 'Exception ignored' with a traceback and go on.  It is raised
+    again (by SIGALRM, which the package uses nowhere else) where the command line catches
+    it (one line, exit status 130)."""
+    if isinstance(info.exc_value, KeyboardInterrupt):
+        import signal
+
+        def again(signum, frame):
+            signal.signal(signal.SIGALRM, previous)
+            raise KeyboardInterrupt
+        # 1 ms later, outside this hook: a handler run inside it would be ignored too
+        previous = signal.signal(signal.SIGALRM, again)
+        signal.setitimer(signal.ITIMER_REAL, 1e-3)
+        return
+    sys.__unraisablehook__(info)
+
+
+def _main(argv):
     from .errors import (CheckpointError, ConfigError, OutputError, ParameterError,
                          SimulationError, WriteError)
-    argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = _parser().parse_args(argv)
         command = {"run": _cmd_run, "init": _cmd_init, "presets": _cmd_presets,

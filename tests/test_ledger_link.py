@@ -67,3 +67,52 @@ def test_a_run_killed_before_its_first_checkpoint_says_how_to_start_again(tmp_pa
     assert main(["run", str(out / "config.toml"), "-o", str(out), "--overwrite",
                  "--quiet"]) == 0
     assert (out / "metrics.json").is_file()
+
+
+def test_a_kill_while_the_marker_is_written_leaves_a_directory_a_new_run_takes(tmp_path,
+                                                                               capsys):
+    """kill -9 between the lock and the marker leaves the lock and the marker's temporary file
+    (a sweep's re-run found such a case 'not a fipy-granular output directory' and failed it,
+    CI, 2026-12-17): the directory counts as empty, the temporary is removed, the run runs."""
+    from fipy_granular.cli import main
+    from fipy_granular.io.names import LOCK_NAME, MARKER
+    from fipy_granular.io.outdir import directory_state
+    out = tmp_path / "case"
+    out.mkdir()
+    (out / LOCK_NAME).write_bytes(b"")
+    (out / f".{MARKER}.2xh8umk4.tmp").write_bytes(b'{"written_by": "fipy_gr')
+    assert directory_state(out) == "empty"
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[silo]\nlength = 20.0\nnx = 40\n[run]\nrise = 2.0\nframes = 1\n'
+                   'vtk = false\npictures = false\n')
+    assert main(["run", str(cfg), "-o", str(out), "--quiet"]) == 0, capsys.readouterr().err
+    assert not list(out.glob("*.tmp")) and (out / "metrics.json").is_file()
+    mine = tmp_path / "mine"  # a user's file of that shape among others: not ours, kept
+    mine.mkdir()
+    (mine / f".{MARKER}.2xh8umk4.tmp").write_bytes(b"x")
+    (mine / "notes.txt").write_text("mine")
+    assert directory_state(mine) == "foreign"
+
+
+def test_a_ctrl_c_inside_a_destructor_is_one_line_and_130(monkeypatch, capsys):
+    """SIGINT while numba loads can land in llvmlite's ``ObjectRef.__del__``: Python prints it
+    as 'Exception ignored ... Traceback' and goes on (CI, 2026-12-17). The command line
+    raises it again where it catches it: exit 130, the one line 'interrupted'."""
+    import sys
+    import time
+    from fipy_granular import cli
+
+    class _Ref:
+        def __del__(self):
+            raise KeyboardInterrupt
+
+    def presets(args):
+        _Ref()  # dropped at once: its destructor raises
+        time.sleep(0.5)  # the signal is handled here
+        return 0
+    monkeypatch.setattr(cli, "_cmd_presets", presets)
+    hook = sys.unraisablehook
+    assert cli.main(["presets"]) == 130
+    err = capsys.readouterr().err
+    assert err == "interrupted\n", err
+    assert sys.unraisablehook is hook  # put back for whoever calls next
