@@ -215,14 +215,14 @@ def test_a_resumed_run_writes_the_same_surface_files(tmp_path, monkeypatch):
     ref, cfg = _job(tmp_path, "ref", FLOW)
     original = SiloGeometry.frame_writers
 
-    def stopping(self, out, frames, cfg):
+    def stopping(self, out, frames, cfg, interrupt=None):
         written = []
 
         def stop(m):
             written.append(m.t)
             if len(written) == 2:
                 os.kill(os.getpid(), signal.SIGTERM)
-        return original(self, out, frames, cfg) + [stop]
+        return original(self, out, frames, cfg, interrupt) + [stop]
     monkeypatch.setattr(SiloGeometry, "frame_writers", stopping)
     out = tmp_path / "out"
     with pytest.raises(Interrupted):

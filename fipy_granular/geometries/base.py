@@ -132,8 +132,11 @@ class Geometry:
         from ..run.controller import frame_times
         return frame_times(until, frames=cfg["run"]["frames"])
 
-    def frame_writers(self, out, frames, cfg):
-        """Handlers ``fn(model)`` that write one frame into ``out`` (``frames``: already written)."""
+    def frame_writers(self, out, frames, cfg, interrupt=None):
+        """Handlers ``fn(model)`` that write one frame into ``out`` (``frames``: already written).
+
+        ``interrupt()``, where a writer takes it, is called between the parts of a large
+        frame and raises to abandon it (:meth:`~fipy_granular.run.controller.Controller.check_stop`)."""
         from ..io.vtk import VTKSeries
         series = VTKSeries(out, frames=frames, scale=coordinate_scale(cfg))
         return [lambda m: series.write_datasets(m.t, m.frame_datasets())]

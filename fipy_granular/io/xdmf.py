@@ -60,23 +60,39 @@ __all__ = ["XDMFSeries", "read_series", "GZIP_LEVEL"]
 #: gzip level of the HDF5 datasets (4: within a few percent of 9, several times faster)
 GZIP_LEVEL = 4
 
+#: the bytes of a dataset compressed between two looks at a write's ``interrupt``
+_SLICE_BYTES = 4 << 20
+
 _KEEP = "the last good frame, checkpoint and .xdmf index are kept"
 _STEM = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,63}$")
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,63}$")
 
 
-def _h5_bytes(datasets, compress=True, time=None):
+def _h5_bytes(datasets, compress=True, time=None, interrupt=None):
     """An HDF5 file holding ``{name: array}`` (and the frame's ``time`` as an attribute of its
-    root), built in memory: its bytes."""
+    root), built in memory: its bytes.  ``interrupt()``, if given, is called before each
+    dataset is compressed (it may raise to abandon the file: nothing is on disk yet)."""
     import h5py
     with h5py.File(f"mem{id(datasets)}.h5", "w", driver="core", backing_store=False) as f:
         if time is not None:
             f.attrs["time"] = float(time)
         for name, arr in datasets.items():
+            if interrupt is not None:
+                interrupt()
             arr = np.ascontiguousarray(arr)
             if compress and arr.size >= 1024:
-                f.create_dataset(name, data=arr, compression="gzip",
-                                 compression_opts=GZIP_LEVEL, shuffle=True)
+                dset = f.create_dataset(name, shape=arr.shape, dtype=arr.dtype,
+                                        compression="gzip", compression_opts=GZIP_LEVEL,
+                                        shuffle=True)
+                # written (and compressed) in slices of whole chunks, each chunk once: the
+                # file of one write (the same chunks, in the same order), and a look at
+                # ``interrupt`` every few MB instead of once per array
+                rows = dset.chunks[0] * max(1, _SLICE_BYTES // max(
+                    1, dset.chunks[0] * arr.itemsize * math.prod(arr.shape[1:])))
+                for start in range(0, arr.shape[0], rows):
+                    if interrupt is not None and start:
+                        interrupt()
+                    dset[start: start + rows] = arr[start: start + rows]
             else:
                 f.create_dataset(name, data=arr)
         f.flush()
@@ -174,7 +190,7 @@ class XDMFSeries:
         """The HDF5 file of frame ``k``."""
         return f"{self.stem}_{k:05d}.h5"
 
-    def write(self, t, points, cells, cell_data, point_data=None):
+    def write(self, t, points, cells, cell_data, point_data=None, interrupt=None):
         """Write the frame at time ``t``; returns its file name.
 
         Parameters
@@ -190,6 +206,13 @@ class XDMFSeries:
             The cell arrays of the frame.
         point_data : dict of str to (n,) array, optional
             Point arrays.
+        interrupt : callable, optional
+            Called before each array of the frame's file (and of the mesh file,
+            at the first frame) is compressed; what it raises abandons the frame
+            before its file is written (the index and
+            the frames it lists stay as they were): a stop asked for during the
+            write of a large frame is honoured within one array's compression
+            (:class:`~fipy_granular.run.controller.Controller`).
 
         Raises
         ------
@@ -230,7 +253,7 @@ class XDMFSeries:
         writer.write_points_cells(points, [("quad", cells)])
         if self._mesh is None or not (np.array_equal(self._mesh[0], points)
                                       and np.array_equal(self._mesh[1], cells)):
-            self._write_file(mesh_name, mesh_arrays)
+            self._write_file(mesh_name, mesh_arrays, interrupt=interrupt)
             self._mesh = (points.copy(), cells.copy())
 
         # this frame: its XML (the template of every frame of the index), and its file
@@ -240,7 +263,7 @@ class XDMFSeries:
         writer.sink = lambda data: self._ref(name, names[len(frame_arrays)], data, frame_arrays)
         writer.write_data(t, point_data=point_data or None,
                           cell_data={n: [np.asarray(a)] for n, a in cell_data.items()})
-        self._write_file(name, frame_arrays, time=t)
+        self._write_file(name, frame_arrays, time=t, interrupt=interrupt)
 
         # the index: the kept frames, then this one
         template = writer.collection[-1]
@@ -258,9 +281,9 @@ class XDMFSeries:
         store[key] = np.asarray(data)
         return f"{file_name}:/{key}"
 
-    def _write_file(self, name, arrays, time=None):
+    def _write_file(self, name, arrays, time=None, interrupt=None):
         try:
-            blob = _h5_bytes(arrays, time=time)
+            blob = _h5_bytes(arrays, time=time, interrupt=interrupt)
         except (OSError, RuntimeError, ValueError, MemoryError) as exc:
             raise WriteError(f"write {self.directory / name}: {exc}; {_KEEP}") from None
         atomic_write_bytes(self.directory / name, blob, verify=_verify_h5, keep=_KEEP)

@@ -22,10 +22,13 @@ Handlers:
 - *wall handlers* ``fn(model)`` are called when at least ``wall_dt`` seconds
   of wall time have passed since their last call (checked between chunks);
 - a stop flag (:meth:`Controller.request_stop`, e.g. from a signal handler)
-  ends :meth:`Controller.run` between two chunks, after any frame due at that
-  instant has been written.  Chunks are sized by wall time
-  (``chunk_seconds``), so a stop is honoured within about that long whatever
-  the size of the model.
+  ends :meth:`Controller.run` between two chunks, or during the frame being
+  written: before its next handler, or inside a handler that calls
+  :meth:`Controller.check_stop` between its parts (the large XDMF frames).  A
+  frame left so is not counted: the model stands at its time and a resumed run
+  writes it again, whole (the writers replace a frame they are given again).
+  Chunks are sized by wall time (``chunk_seconds``), so a stop is honoured within
+  about that long, or one part of a frame, whatever the size of the model.
 """
 
 import math
@@ -33,7 +36,11 @@ import time
 
 from ..errors import ParameterError, quote
 
-__all__ = ["Controller", "frame_times", "run_to"]
+__all__ = ["Controller", "FrameInterrupted", "frame_times", "run_to"]
+
+
+class FrameInterrupted(Exception):
+    """Raised by :meth:`Controller.check_stop` inside a frame handler: the frame is left."""
 
 
 def frame_times(until, every=None, frames=None, start=0.0):
@@ -84,7 +91,7 @@ class Controller:
         tests may give their own.
     """
 
-    def __init__(self, model, times, frames_done=0, chunk_seconds=0.25, clock=time.monotonic):
+    def __init__(self, model, times, frames_done=0, chunk_seconds=0.1, clock=time.monotonic):
         self.model = model
         self.times = [float(t) for t in times]
         if not self.times or any(b < a for a, b in zip(self.times, self.times[1:])):
@@ -111,6 +118,13 @@ class Controller:
     def request_stop(self, reason="stop"):
         """Ask :meth:`run` to return at the next chunk boundary (safe in a signal handler)."""
         self.stop_reason = reason
+
+    def check_stop(self):
+        """Raise :class:`FrameInterrupted` if a stop was asked for: a frame handler calls it
+        between the parts of a long write, and :meth:`run` returns ``"stopped"`` with the
+        frame not counted."""
+        if self.stop_reason is not None:
+            raise FrameInterrupted(self.stop_reason)
 
     def call_wall_handlers(self):
         """Call the wall handlers that are due."""
@@ -150,8 +164,12 @@ class Controller:
                 if taken > 0:
                     self._seconds_per_step = elapsed / taken
                 self.call_wall_handlers()
-            for fn in self.frame_handlers:
-                fn(model, self.frames_done)
+            try:
+                for fn in self.frame_handlers:
+                    self.check_stop()  # the frame is written again by a resumed run
+                    fn(model, self.frames_done)
+            except FrameInterrupted:
+                return "stopped"
             self.frames_done += 1
             self.call_wall_handlers()
             if self.stop_reason is not None and self.frames_done < len(self.times):

@@ -190,13 +190,21 @@ def _run(cfg, model, plan, out, frames, frame_values, elapsed0, h_start, quiet, 
                          lambda s: kind.progress_text(s, h_start), model.t, quiet=quiet,
                          stream=stream)
 
+    saved = [None]
+
     def checkpoint(s, complete=False):
+        # a stop that lands during (or just after) a periodic checkpoint finds the state it
+        # holds: not written twice (at the lab size a checkpoint is 90-175 MB)
+        key = (s.t, s.steps, len(frames), complete)
+        if key == saved[0]:
+            return
         save_checkpoint(out / "checkpoint.npz", s.state(),
                         checkpoint_meta(cfg, s, complete, frames, frame_values,
                               elapsed0 + progress.elapsed, h_start))
+        saved[0] = key
 
     if cfg["run"]["vtk"]:
-        for write in kind.frame_writers(out, frames, cfg):
+        for write in kind.frame_writers(out, frames, cfg, ctl.check_stop):
             ctl.add_frame_handler(lambda s, k, write=write: write(s))
 
     def record(s, k):

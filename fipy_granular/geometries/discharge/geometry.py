@@ -189,10 +189,10 @@ class DischargeGeometry(Geometry):
             return frame_times(cfg, until)
         return super().frame_times(cfg, until)
 
-    def frame_writers(self, out, frames, cfg):
+    def frame_writers(self, out, frames, cfg, interrupt=None):
         """The ParaView series and ``outlet.csv`` (rewritten at each frame)."""
         from .output import save_outlet_csv
-        series = super().frame_writers(out, frames, cfg)
+        series = super().frame_writers(out, frames, cfg, interrupt)
         if is_combined(cfg):  # the fill's frames, then the discharge's, in one series
             return series + [lambda m: save_outlet_csv(m.discharge, out / "outlet.csv")
                              if m.discharge is not None else None]

@@ -64,11 +64,12 @@ class SiloGeometry(Geometry):
                 f"{s['nx'] * s['ny']:,}")
 
     # ---------------------------------------------------------------- a run
-    def frame_writers(self, out, frames, cfg):
+    def frame_writers(self, out, frames, cfg, interrupt=None):
         """The silo honours ``run.output`` ("vtk" or "xdmf"), ``run.precision``, ``run.fields``
-        and ``run.coordinates`` (:func:`~fipy_granular.geometries.base.coordinate_scale`)."""
+        and ``run.coordinates`` (:func:`~fipy_granular.geometries.base.coordinate_scale`);
+        ``interrupt`` as :func:`.output.frame_writers`."""
         from .output import frame_writers
-        return frame_writers(out, frames, cfg["run"], coordinate_scale(cfg))
+        return frame_writers(out, frames, cfg["run"], coordinate_scale(cfg), interrupt)
 
     def frame_value(self, model):
         """The mean surface height (its slope over the last quarter is the rise rate)."""

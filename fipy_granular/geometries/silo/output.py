@@ -214,8 +214,11 @@ class DepositXDMF:
         self.series = XDMFSeries(directory, stem="deposit", frames=frames, scale=scale)
         self._mesh = None
 
-    def write(self, silo):
-        """Write the deposit of ``silo`` as the next frame; returns the frame's file name."""
+    def write(self, silo, interrupt=None):
+        """Write the deposit of ``silo`` as the next frame; returns the frame's file name.
+
+        ``interrupt()`` (optional) is called once the frame's arrays are built and before
+        each is compressed (:meth:`~fipy_granular.io.xdmf.XDMFSeries.write`)."""
         dep = silo.deposit
         key = (dep.nx, dep.ny, dep.dx, dep.dy)
         if self._mesh is None or self._mesh[0] != key:
@@ -223,17 +226,19 @@ class DepositXDMF:
         points, cells = self._mesh[1]
         arrays = {k: a.ravel() for k, a in deposit_arrays(silo, self.precision,
                                                           self.fields).items()}
-        return self.series.write(silo.t, points, cells, arrays)
+        return self.series.write(silo.t, points, cells, arrays, interrupt=interrupt)
 
 
-def frame_writers(out, frames, run, scale=1.0):
+def frame_writers(out, frames, run, scale=1.0, interrupt=None):
     """Handlers ``fn(silo)`` that write one frame into ``out`` (``frames``: already written).
 
     ``run`` is a config's ``[run]``: ``output`` "vtk" (a ``.pvd`` series of
     ``.vti``/``.vtp``) or "xdmf" (the deposit as one XDMF + HDF5 series, the
     surface line in VTK), ``precision`` and ``fields``; ``scale`` multiplies the
     points' coordinates of both series (``run.coordinates = "physical"``: the grain
-    size in metres; :func:`~fipy_granular.geometries.base.coordinate_scale`).
+    size in metres; :func:`~fipy_granular.geometries.base.coordinate_scale`);
+    ``interrupt`` is called between the parts of a large (XDMF) frame
+    (:meth:`DepositXDMF.write`).
     """
     from ...io.vtk import VTKSeries
     fields = None if run.get("fields", "all") == "all" else run["fields"]
@@ -242,7 +247,7 @@ def frame_writers(out, frames, run, scale=1.0):
         deposit = DepositXDMF(out, frames=frames, precision=precision, fields=fields,
                               scale=scale)
         line = VTKSeries(out, frames=frames, scale=scale)
-        return [deposit.write,
+        return [lambda m: deposit.write(m, interrupt),
                 lambda m: line.write_datasets(m.t, {"surface": surface_dataset(m)})]
     series = VTKSeries(out, frames=frames, scale=scale)
     return [lambda m: series.write_datasets(m.t, silo_datasets(m, precision, fields))]

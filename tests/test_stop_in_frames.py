@@ -1,0 +1,140 @@
+"""A stop asked for while a frame is written is honoured inside the frame (issue 18).
+
+A large frame (the lab cell's XDMF deposit at the default grid: 7.3 M cells, about 1.8 s)
+was written whole before a SIGINT or SIGTERM was looked at.  Now the controller looks
+before each frame handler, and the XDMF writer between the parts of its file
+(:meth:`fipy_granular.run.controller.Controller.check_stop`): the frame is left, not
+counted, and a resumed run writes it again, so the resumed output is the uninterrupted
+one.  Small fills only (60 x 24 cells).
+"""
+
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from fipy_granular.run.controller import Controller, FrameInterrupted
+
+
+class _Clock:
+    """A model that steps by 1 to its targets (the controller's protocol)."""
+
+    def __init__(self):
+        self.t, self.steps = 0.0, 0
+
+    def advance(self, t_end, max_steps):
+        n = 0
+        while self.t < t_end and n < max_steps:
+            self.t = min(self.t + 1.0, t_end)
+            self.steps += 1
+            n += 1
+        return n
+
+
+def test_a_stop_inside_a_frame_leaves_it_uncounted_and_a_resume_writes_it_again():
+    """The stop asked for inside the second part of frame 2 (which looks between its parts):
+    run() returns "stopped" with 2 frames done, the third part never called; a controller
+    resumed with those 2 frames calls every part of frame 2 again, then frame 3."""
+    model, calls = _Clock(), []
+    ctl = Controller(model, [0.0, 2.0, 4.0, 6.0])
+
+    def part(name):
+        def fn(m, k):
+            calls.append((k, name))
+            if name == "b":
+                if k == 2:
+                    ctl.request_stop("test")  # a signal during its first part
+                ctl.check_stop()  # a writer looking between its parts
+        return fn
+    for name in "abc":
+        ctl.add_frame_handler(part(name))
+    assert ctl.run() == "stopped"
+    assert ctl.frames_done == 2 and model.t == 4.0
+    assert calls[-3:] == [(1, "c"), (2, "a"), (2, "b")]
+    again = Controller(model, [0.0, 2.0, 4.0, 6.0], frames_done=2)
+    for name in "abc":
+        again.add_frame_handler(lambda m, k, name=name: calls.append((k, name)))
+    assert again.run() == "done"
+    assert calls[-6:] == [(2, "a"), (2, "b"), (2, "c"), (3, "a"), (3, "b"), (3, "c")]
+    assert model.steps == 6  # no step taken twice
+
+
+def test_a_stop_between_two_handlers_skips_the_rest_of_the_frame():
+    """A stop asked for by the first handler of frame 1: the second is not called."""
+    model, calls = _Clock(), []
+    ctl = Controller(model, [0.0, 1.0, 2.0])
+    ctl.add_frame_handler(lambda m, k: (calls.append((k, 0)),
+                                        ctl.request_stop(15) if k == 1 else None))
+    ctl.add_frame_handler(lambda m, k: calls.append((k, 1)))
+    assert ctl.run() == "stopped" and ctl.frames_done == 1
+    assert calls == [(0, 0), (0, 1), (1, 0)]
+    with pytest.raises(FrameInterrupted):
+        ctl.check_stop()
+
+
+def _small(**run):
+    from fipy_granular.config.api import resolve
+    return resolve({"mixture": {"preset": "stratification"},
+                    "silo": {"length": 30.0, "nx": 60},
+                    "run": {"rise": 6.0, "frames": 4, "pictures": False, "output": "xdmf",
+                            **run}})
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_during_an_xdmf_frame_abandons_it_and_the_resume_is_the_whole_run(
+        tmp_path, monkeypatch, signum):
+    """A signal while frame 2's deposit arrays are built: the run stops (Interrupted)
+    without compressing them (no ``deposit_00002.h5``, the index and the checkpoint list
+    frames 0 and 1); ``--resume`` writes the rest, and the series, index and checkpoint
+    are those of the run that was not stopped (arrays bit for bit)."""
+    from fipy_granular.geometries.silo import output
+    from fipy_granular.io import xdmf
+    from fipy_granular.io.checkpoint import load_checkpoint
+    from fipy_granular.io.xdmf import read_series
+    from fipy_granular.run.job import Interrupted, run_job
+    cfg = _small()
+    whole = tmp_path / "whole"
+    run_job(cfg, output=whole, quiet=True)
+
+    built, compressed = [], []
+    original, original_h5 = output.deposit_arrays, xdmf._h5_bytes
+
+    def arrays(*a, **k):
+        built.append(1)
+        if len(built) == 3:  # frame 2
+            os.kill(os.getpid(), signum)
+        return original(*a, **k)
+
+    def h5(datasets, *a, **k):
+        compressed.append(sorted(datasets))
+        return original_h5(datasets, *a, **k)
+    monkeypatch.setattr(output, "deposit_arrays", arrays)
+    monkeypatch.setattr(xdmf, "_h5_bytes", h5)
+    out = tmp_path / "out"
+    with pytest.raises(Interrupted):
+        run_job(cfg, output=out, quiet=True)
+    assert len(built) == 3
+    assert not (out / "deposit_00002.h5").exists()
+    assert [t for t, _ in read_series(out / "deposit.xdmf")[2]] == \
+        [t for t, _ in read_series(whole / "deposit.xdmf")[2]][:2]
+    _, meta = load_checkpoint(out / "checkpoint.npz")
+    assert len(meta["frames"]) == 2 and not meta["complete"]
+    # frame 2's file was begun in memory and left before its first array was compressed
+    assert sum(1 for names in compressed if "phi1" in names) == 3
+    monkeypatch.setattr(output, "deposit_arrays", original)
+    run_job(output=out, resume=True, quiet=True)
+
+    a, b = read_series(whole / "deposit.xdmf"), read_series(out / "deposit.xdmf")
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert [t for t, _ in a[2]] == [t for t, _ in b[2]] and len(a[2]) == 5
+    for (_, fa), (_, fb) in zip(a[2], b[2]):
+        assert sorted(fa) == sorted(fb)
+        for name in fa:
+            assert np.array_equal(fa[name], fb[name], equal_nan=True), name
+    assert (whole / "deposit.xdmf").read_bytes() == (out / "deposit.xdmf").read_bytes()
+    sa, ma = load_checkpoint(whole / "checkpoint.npz")
+    sb, mb = load_checkpoint(out / "checkpoint.npz")
+    for key in sa:
+        assert np.array_equal(sa[key], sb[key]), key
+    assert ma["frames"] == mb["frames"] and mb["complete"]
