@@ -6,7 +6,9 @@ value of a key against its type), :func:`check_all` (a list of checks, one
 line naming the first key that fails), :func:`name` and :func:`suggest` (keys
 in messages), :func:`available_memory`, :func:`check_memory` (the one memory check
 of the configs and the models), :func:`column_sizes` (the bytes of a column
-deposit's arrays, frames and checkpoints).  A schema is ``section ->
+deposit's arrays, frames and checkpoints), :class:`Range` (a key's range: the one rule of
+a config's resolver and a model's constructor) and the ranges of the silos' keys.  A schema
+is ``section ->
 key -> (type, default, help[, unit kind])``; the optional fourth entry is the
 kind of a dimensional key (:mod:`.units`: ``"length"``, ``"time"``...).
 """
@@ -17,10 +19,12 @@ import os
 import re
 from pathlib import Path
 
-from ..errors import ConfigError, ParameterError, quote
+from ..errors import ConfigError, ParameterError, check_count, check_finite, quote
 
 __all__ = ["LIMITS", "check_type", "check_all", "name", "suggest",
-           "available_memory", "check_memory", "column_sizes", "gb", "size"]
+           "available_memory", "check_memory", "column_sizes", "gb", "size", "Range",
+           "LENGTH", "HEIGHT", "SURFACE_LAYER", "SLOPE_CELLS", "ROWS", "INFLUX", "MIN_INFLUX",
+           "FEED3D", "MIN_FEED3D", "DURATION", "check_feed_rates"]
 
 
 #: Caps of the config (checked by the resolvers before anything is allocated).
@@ -41,6 +45,127 @@ LIMITS = dict(
     checkpoint_seconds=1e7,
     steps=2e9,                 # estimated time steps of a run
 )
+
+
+def _number(x):
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+#: the kinds of a dimensional range: the symbol of the configs' unit and its value in a
+#: model's units (the mixture's: d = v / gamma, eq. gamma)
+_KINDS = {"length": ("d", lambda m: m.grain_size),
+          "flow2d": ("v d", lambda m: m.v * m.grain_size),
+          "flow3d": ("v d^2", lambda m: m.v * m.grain_size ** 2),
+          "rate": ("gamma", lambda m: m.gamma),
+          "time": ("1/gamma", lambda m: 1.0 / m.gamma)}
+
+
+class Range:
+    """The range of a key in the configs' units (grain sizes, v d, 1/gamma...): one rule for
+    a config's resolver and a model's constructor (the Python API checks what the configs do).
+
+    Parameters
+    ----------
+    low, high : int or float
+        The bounds (``high`` None: no upper bound); ``high`` is inclusive, ``low`` too
+        unless ``low_open``.
+    unit : str
+        The unit as a config's message says it ("grain sizes", "v d").
+    kind : {None, "length", "flow2d", "flow3d", "rate", "time"}
+        What a model's value is (:meth:`check` divides it by the mixture's unit of that
+        kind); None: a pure number, the same in both.
+    note : str
+        Why, shown after the range.
+    count : bool
+        An integer (a number of cells): :func:`~fipy_granular.errors.check_count` first.
+
+    A config's resolver puts :meth:`entry` in its :func:`check_all` list (or tests
+    :meth:`holds` and says :meth:`text`): ``silo.length = 0.5: must lie in [1, 1e+06]
+    grain sizes (...)``; a constructor calls :meth:`check` on its argument in the
+    mixture's units: ``length = 0.75: must lie in [1.5, 1.5e+06], i.e. [1, 1e+06] d with
+    d = 1.5 (...)`` (a :class:`ParameterError` naming the argument).
+    """
+
+    def __init__(self, low, high=None, unit="", kind=None, low_open=False, note="",
+                 count=False):
+        self.low, self.high, self.unit, self.kind = low, high, unit, kind
+        self.low_open, self.note, self.count = low_open, note, count
+
+    def holds(self, value):
+        """Whether ``value`` (the configs' units) lies in the range."""
+        low = value > self.low if self.low_open else value >= self.low
+        return bool(low and (self.high is None or value <= self.high))
+
+    def _interval(self, scale=1.0):
+        low = self.low if scale == 1.0 else self.low * scale
+        if self.high is None:
+            return f"{'>' if self.low_open else '>='} {_number(low)}"
+        high = self.high if scale == 1.0 else self.high * scale
+        return f"{'(' if self.low_open else '['}{_number(low)}, {_number(high)}]"
+
+    def _verb(self):
+        return "must be" if self.high is None else "must lie in"
+
+    def text(self, note=None):
+        """What a config's message says: ``must lie in [1, 1e+06] grain sizes (note)``."""
+        note = self.note if note is None else note
+        return (f"{self._verb()} {self._interval()}{' ' + self.unit if self.unit else ''}"
+                f"{f' ({note})' if note else ''}")
+
+    def entry(self, key, value, note=None):
+        """``(key, ok, why)`` of a config's :func:`check_all` list."""
+        return key, self.holds(value), self.text(note)
+
+    def check(self, name, value, mixture=None, shown=None, what=""):
+        """``value`` (a model's, in the units of ``mixture``) as a number, if it lies in the
+        range once divided by the mixture's unit of :attr:`kind` (rounded to 12 digits, so
+        a config's value multiplied by it and divided again keeps its verdict); else a
+        one-line :class:`ParameterError` ``name = shown: what must lie in ...``."""
+        value = check_count(name, value, self.low) if self.count else check_finite(name, value)
+        scale = 1.0 if self.kind is None else float(_KINDS[self.kind][1](mixture))
+        inner = value if scale == 1.0 else float(f"{value / scale:.12g}")
+        if self.holds(inner):
+            return value
+        why = f"{self._verb()} {self._interval(scale)}"
+        if self.kind is not None:
+            symbol = _KINDS[self.kind][0]
+            why += f", i.e. {self._interval()} {symbol} with {symbol} = {scale:.6g}"
+        raise ParameterError(f"{name} = {quote(value if shown is None else shown)}: {what}{why}"
+                             f"{f' ({self.note})' if self.note else ''}")
+
+
+#: the ranges of the silos' keys (2-D cell and cylinder; the drum's are in its sizes module),
+#: in the configs' units: the resolvers' rules and the constructors'
+LENGTH = Range(1, LIMITS["length"], "grain sizes", "length",
+               note="a silo of less than a grain is none")  # the 2-D width, the cylinder's radius
+HEIGHT = Range(0, LIMITS["height"], "grain sizes", "length", low_open=True)
+SURFACE_LAYER = Range(0, LIMITS["surface_layer"], "grain sizes", "length", low_open=True)
+SLOPE_CELLS = Range(3, LIMITS["cells_1d"], count=True)   # nx, nr
+ROWS = Range(1, LIMITS["cells_1d"], count=True)          # ny, nz
+INFLUX = Range(0, LIMITS["influx"], "v d", "flow2d")     # each of J1, J2 (a table's rows)
+MIN_INFLUX = Range(LIMITS["min_influx"], None, "v d", "flow2d",
+                   note="the fill would never end")     # J1 + J2 (a schedule's mean)
+FEED3D = Range(0, 1e9, "v d^2", "flow3d")                # each of the cylinder's Q1, Q2
+MIN_FEED3D = Range(LIMITS["min_influx"], None, "v d^2", "flow3d",
+                   note="the fill would never end")     # Q1 + Q2
+DURATION = Range(0, LIMITS["duration"], "(1/gamma)", "time", low_open=True)
+
+
+def check_feed_rates(feed, schedule, mixture):
+    """A 2-D feed schedule (:mod:`fipy_granular.physics.feed`) of a model, in the mixture's
+    units, against the configs' rules: each influx it names (``J1``, ``J2``, a table's
+    rows) in :data:`INFLUX`, its mean ``J1 + J2`` in :data:`MIN_INFLUX`.  Returns the
+    schedule; a one-line :class:`ParameterError` (``feed J1 = ...``, ``feed = ...``)."""
+    spec = schedule.to_dict()
+    for key in ("J1", "J2"):
+        if key in spec:
+            INFLUX.check(f"feed {key}", spec[key], mixture)
+        for k, j in enumerate(spec.get(f"{key}s", ())):
+            INFLUX.check(f"feed {key}s[{k}]", j, mixture)
+    J = sum(float(j) for j in schedule.mean())
+    MIN_INFLUX.check("feed", J, mixture, shown=feed, what=f"the mean J1 + J2 = {J:.3g} ")
+    return schedule
+
 
 _PLAIN_NAME = re.compile(r"[A-Za-z0-9_.-]{1,40}")
 

@@ -65,8 +65,9 @@ import time
 import numpy as np
 
 from ..._jit import njit
-from ...config.base import check_memory, column_sizes
-from ...errors import ParameterError, check_count, check_finite, check_positive, quote
+from ...config.base import (FEED3D, HEIGHT, LENGTH, MIN_FEED3D, ROWS, SLOPE_CELLS,
+                             SURFACE_LAYER, check_memory, column_sizes)
+from ...errors import ParameterError, check_finite, check_positive, quote
 from ...numerics import rings as ck
 from ...numerics import rings_flow as rf
 from ...numerics.deposit import Deposit, exchange_all, surface_composition
@@ -278,7 +279,8 @@ class CylindricalSilo(SurfaceOnDeposit):
     ----------
     mixture : Mixture
     radius : float
-        Wall radius ``r_w``.
+        Wall radius ``r_w``, 1 to 1e6 grain sizes: every argument has its config key's
+        range (:class:`fipy_granular.config.base.Range`, in the mixture's units).
     nr : int, optional
         Rings of ``[r_s, r_w]`` (surface mesh and deposit columns); default 2 per
         grain size of the wall radius, ``ceil(2 r_w / d)``, so ``dr <= d/2``
@@ -334,15 +336,15 @@ class CylindricalSilo(SurfaceOnDeposit):
             raise ParameterError(f"mixture = {quote(mixture)}: must be a fipy_granular.Mixture")
         self.mixture = mixture
         d = mixture.grain_size
-        self.radius = check_positive("radius", radius)
+        self.radius = LENGTH.check("radius", radius, mixture)  # the configs' ranges (Range)
         self.spout_radius = (2.0 * d if spout_radius is None
                              else check_positive("spout_radius", spout_radius))
         if self.spout_radius >= self.radius:
             raise ParameterError(f"spout_radius = {quote(spout_radius)}: must be smaller than "
                                  f"radius = {self.radius:g}")
-        self.height = check_positive("height", height)
-        self.nr = check_count("nr", default_cells(self.radius, d) if nr is None else nr, 3)
-        self.nz = check_count("nz", nz, 1)
+        self.height = HEIGHT.check("height", height, mixture)
+        self.nr = SLOPE_CELLS.check("nr", default_cells(self.radius, d) if nr is None else nr)
+        self.nz = ROWS.check("nz", nz)
         check_memory(column_sizes(self.nr, self.nz, 0, False)["memory_bytes"],  # the config's
                      *(("nr", nr) if self.nr > self.nz else ("nz", nz)),
                      f"{self.nr} x {self.nz} deposit cells")
@@ -353,11 +355,9 @@ class CylindricalSilo(SurfaceOnDeposit):
             Q1, Q2 = (float(q) for q in feed)
         except (TypeError, ValueError):
             raise ParameterError(f"feed = {quote(feed)}: must be a pair (Q1, Q2)") from None
-        for name, val in (("feed Q1", Q1), ("feed Q2", Q2)):
-            if not math.isfinite(val) or val < 0:
-                raise ParameterError(f"{name} = {val!r}: must be finite and >= 0")
-        if Q1 + Q2 <= 0:
-            raise ParameterError(f"feed = {quote(feed)}: Q1 + Q2 must be > 0")
+        for name, val in (("feed Q1", Q1), ("feed Q2", Q2)):  # v d^2 of the mixture
+            FEED3D.check(name, val, mixture)
+        MIN_FEED3D.check("feed", Q1 + Q2, mixture, shown=feed, what=f"Q1 + Q2 = {Q1 + Q2:.3g} ")
         self.feed = (Q1, Q2)
         self.small_angle = bool(small_angle)
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
@@ -382,7 +382,7 @@ class CylindricalSilo(SurfaceOnDeposit):
                                                                  self.nr)
         self.r = 0.5 * (self.faces[1:] + self.faces[:-1])
         self.surface_layer = (d if surface_layer is None
-                              else check_positive("surface_layer", surface_layer))
+                              else SURFACE_LAYER.check("surface_layer", surface_layer, mixture))
         b, h0, self.heap_angle = start_surface(mixture, self.r, self.radius - self.r, floor,
                                                initial, heap_angle)
         self.deposit = CylindricalDeposit(self.spout_radius, self.radius, self.nr, self.height,

@@ -10,7 +10,8 @@ import math
 
 import numpy as np
 
-from ...config.base import LIMITS, check_memory, column_sizes
+from ...config.base import (DURATION, FEED3D, HEIGHT, LENGTH, LIMITS, MIN_FEED3D, ROWS,
+                             SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes)
 from ...config.floors import floor_points, geometry_floor, geometry_source
 from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
                             nominal_fastest, shear_blame)
@@ -102,28 +103,25 @@ def resolve(cfg, base_dir=None):
     """Fill the defaults of a cylinder config that depend on other keys, check every value."""
     c, f, r = cfg["cylinder"], cfg["feed"], cfg["run"]
     lim = LIMITS
-    radius_ok = 1 <= c["radius"] <= lim["length"]
+    radius_ok = LENGTH.holds(c["radius"])
     if c["nr"] is None:  # the default follows the radius: 2 rings per grain size
         c["nr"] = default_cells(c["radius"]) if radius_ok else 3
-    checks = [("cylinder.radius", radius_ok,
-               f"must lie in [1, {lim['length']:g}] grain sizes (a silo of less than a grain "
-               "is none)"),
+    # the ranges the model's constructor checks too (config/base.py: Range); None: a
+    # default
+    checks = [LENGTH.entry("cylinder.radius", c["radius"]),
               ("cylinder.spout_radius", 0 < c["spout_radius"] < c["radius"],
                "must lie in (0, radius) grain sizes"),
-              ("cylinder.nr", 3 <= c["nr"] <= lim["cells_1d"], f"must lie in [3, {lim['cells_1d']}]"),
-              ("cylinder.nz", c["nz"] is None or 1 <= c["nz"] <= lim["cells_1d"],
-               f"must lie in [1, {lim['cells_1d']}]"),
-              ("cylinder.height", c["height"] is None or 0 < c["height"] <= lim["height"],
-               f"must lie in (0, {lim['height']:g}] grain sizes"),
-              ("cylinder.surface_layer", 0 < c["surface_layer"] <= lim["surface_layer"],
-               f"must lie in (0, {lim['surface_layer']:g}] grain sizes"),
+              SLOPE_CELLS.entry("cylinder.nr", c["nr"]),
+              ("cylinder.nz", c["nz"] is None or ROWS.holds(c["nz"]), ROWS.text()),
+              ("cylinder.height", c["height"] is None or HEIGHT.holds(c["height"]),
+               HEIGHT.text()),
+              SURFACE_LAYER.entry("cylinder.surface_layer", c["surface_layer"]),
               ("cylinder.initial", c["initial"] in ("empty", "heap"), "must be 'empty' or 'heap'"),
-
-              ("feed.Q1", f["Q1"] is None or 0 <= f["Q1"] <= 1e9, "must lie in [0, 1e9] v d^2"),
-              ("feed.Q2", f["Q2"] is None or 0 <= f["Q2"] <= 1e9, "must lie in [0, 1e9] v d^2"),
+              ("feed.Q1", f["Q1"] is None or FEED3D.holds(f["Q1"]), FEED3D.text()),
+              ("feed.Q2", f["Q2"] is None or FEED3D.holds(f["Q2"]), FEED3D.text()),
               ("run.rise", 0 < r["rise"] <= lim["rise"], f"must lie in (0, {lim['rise']:g}]"),
-              ("run.duration", r["duration"] is None or 0 < r["duration"] <= lim["duration"],
-               f"must lie in (0, {lim['duration']:g}] (1/gamma)")]
+              ("run.duration", r["duration"] is None or DURATION.holds(r["duration"]),
+               DURATION.text())]
     check_run(cfg, checks)
     if "flow" in cfg:
         check_flow(cfg)
@@ -134,9 +132,8 @@ def resolve(cfg, base_dir=None):
             raise ConfigError(f"cylinder.{exc}") from None
     for key in ("Q1", "Q2"):  # default: one grain layer per unit length of the spout's rim
         f[key] = math.pi * c["spout_radius"] if f[key] is None else f[key]
-    if f["Q1"] + f["Q2"] < lim["min_influx"]:
-        raise ConfigError(f"feed.Q1 = {quote(f['Q1'])}: Q1 + Q2 must be >= "
-                          f"{lim['min_influx']:g} v d^2 (the fill would never end)")
+    if not MIN_FEED3D.holds(f["Q1"] + f["Q2"]):
+        raise ConfigError(f"feed.Q1 = {quote(f['Q1'])}: Q1 + Q2 {MIN_FEED3D.text()}")
     path, stored = geometry_source(c["geometry"], base_dir, "cylinder.geometry")
     floor_points(path, c["geometry"], "cylinder.geometry")
     c["geometry"] = stored

@@ -39,7 +39,7 @@ import time
 
 import numpy as np
 
-from ...config.base import check_memory
+from ...config.base import SURFACE_LAYER, check_memory
 from ...errors import (ParameterError, SimulationError, check_count, check_finite,
                        check_positive, quote)
 from ...numerics.stepping import (BROKEN, DRUM_FAST_UPHILL, THETA_MAX, check_reference,
@@ -52,7 +52,7 @@ from .checkpoint import DrumCheckpoint
 from .kernels import arc_inside, drum_advance
 from .kernels_fast import drum_advance_fast
 from .kernels_flow import drum_advance_flow
-from .sizes import bed_sizes
+from .sizes import CELLS, FILL, OMEGA, RADIUS, ROTATIONS, bed_sizes
 
 __all__ = ["Drum", "chord_offset", "check_thin_flow", "check_thick_flow", "check_flow_depth",
            "THIN_FLOW", "THICK_FLOW"]
@@ -68,14 +68,14 @@ class Drum(DrumCheckpoint):
     ----------
     mixture : Mixture
     radius : float
-        Radius of the disk, grain sizes.
+        Radius of the disk (the mixture's lengths), in (4, 1e4] grain sizes.
     fill : float
         Area fraction of the disk holding grains, in [0.05, 0.95].
     omega : float
-        Angular speed (units of gamma), counter-clockwise; the bed rises on
+        Angular speed, counter-clockwise, in (0, 1] gamma; the bed rises on
         the right (s > 0).
     n : int
-        Surface cells along the chord; default ``2 radius`` (cells of about
+        Surface cells along the chord, 8 to 1e6; default ``2 radius`` (cells of about
         one grain size, the model's only length).  The polar bed grid has,
         unless given, ``n_rho = n / 2`` rings and ``n_phi = 2 pi radius /
         (2 radius / n)`` sectors (cells about ``2 radius / n`` wide at the wall).
@@ -115,21 +115,21 @@ class Drum(DrumCheckpoint):
         if not isinstance(mixture, Mixture):
             raise ParameterError(f"mixture = {quote(mixture)}: must be a fipy_granular.Mixture")
         self.mixture = mixture
-        self.radius = check_positive("radius", radius)
-        self.fill = check_finite("fill", fill)
-        if not 0.05 <= self.fill <= 0.95:
-            raise ParameterError(f"fill = {quote(fill)}: must lie in [0.05, 0.95]")
+        self.radius = RADIUS.check("radius", radius, mixture)  # the config's ranges (.sizes)
+        self.fill = FILL.check("fill", fill)
         self.omega = check_positive("omega", omega)
         self.flow = flow_law(flow, law, exchange_depth, shear_rate,
                              stop_angle).for_mixture(mixture)
         check_flow_depth(self.omega, self.radius, mixture.v, self.flow)
-        self.n = check_count("n", 2 * int(math.ceil(self.radius)) if n is None else n, 8)
+        OMEGA.check("omega", omega, mixture)  # the config's (0, 1] gamma (the thick law's bound)
+        self.n = (check_count("n", 2 * int(math.ceil(self.radius)), 8) if n is None
+                  else CELLS.check("n", n))
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
         self.stepping, self.fast_cfl, self.fast_uphill = check_stepping(stepping, fast_cfl,
                                                                         fast_uphill)
         d = mixture.grain_size
         self.surface_layer = (d if surface_layer is None
-                              else check_positive("surface_layer", surface_layer))
+                              else SURFACE_LAYER.check("surface_layer", surface_layer, mixture))
         if angle is None:
             t11, t22, _, _ = mixture.angles
             self.beta = 0.5 * (t11 + t22)
@@ -487,8 +487,8 @@ class Drum(DrumCheckpoint):
         if (rotations is None) == (until is None):
             raise ParameterError(f"rotations = {quote(rotations)}, until = {quote(until)}: give "
                                  "exactly one")
-        if rotations is not None:
-            until = check_positive("rotations", rotations) * self.period
+        if rotations is not None:  # the config's range (.sizes)
+            until = ROTATIONS.check("rotations", rotations) * self.period
         writer = None if output is None else series_for(self._writers, output, overwrite)
         write = None if writer is None else (
             lambda m: writer.write_datasets(m.t, m.frame_datasets()))

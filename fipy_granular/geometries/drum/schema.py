@@ -9,7 +9,7 @@ paper's thin flow and the hash it always had.
 
 import math
 
-from ...config.base import LIMITS, check_memory
+from ...config.base import DURATION, LIMITS, SURFACE_LAYER, check_memory
 from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
                             shear_blame)
 from ...config.mixture import MIXTURE, mixture_from_config
@@ -17,7 +17,7 @@ from ...config.run import check_run, run_keys
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.stepping import DRUM_FAST_UPHILL, estimate_dt_drum, estimate_dt_drum_flow
 from ...physics.flow import FlowLaw
-from .sizes import bed_sizes
+from .sizes import CELLS, FILL, OMEGA, OMEGA_UNITS, RADIUS, ROTATIONS, bed_sizes
 
 __all__ = ["SCHEMA", "OPTIONAL", "STEPPING", "resolve", "estimate", "build", "duration",
            "sizes"]
@@ -114,18 +114,17 @@ def resolve(cfg, base_dir=None):
             r.pop(k, None)
     else:
         r.update({k: v for k, v in STEPPING.items() if r.get(k) is None})
-    checks = [("drum.radius", 4 < d["radius"] <= 1e4, "must lie in (4, 1e4] grain sizes"),
-              ("drum.fill", 0.05 <= d["fill"] <= 0.95, "must lie in [0.05, 0.95]"),
-              ("drum.omega", 0 < d["omega"] <= 1.0, "must lie in (0, 1] (units of gamma; a "
-               "rotation rate is a quantity with [units], e.g. omega = \"2 rpm\")"),
-              ("drum.n", d["n"] is None or 8 <= d["n"] <= 10**6, "must lie in [8, 1e6]"),
+    # the ranges the model's constructor checks too (.sizes, config/base.py: Range); None: a
+    # default
+    checks = [RADIUS.entry("drum.radius", d["radius"]), FILL.entry("drum.fill", d["fill"]),
+              OMEGA.entry("drum.omega", d["omega"], note=OMEGA_UNITS),
+              ("drum.n", d["n"] is None or CELLS.holds(d["n"]), CELLS.text()),
               ("drum.surface_layer", d["surface_layer"] is None
-               or 0 < d["surface_layer"] <= LIMITS["surface_layer"],
-               f"must lie in (0, {LIMITS['surface_layer']:g}] grain sizes"),
+               or SURFACE_LAYER.holds(d["surface_layer"]), SURFACE_LAYER.text()),
               ("drum.initial", 0 <= d["initial"] <= 1, "must lie in [0, 1]"),
-              ("run.rotations", 0 < r["rotations"] <= 1e5, "must lie in (0, 1e5]"),
-              ("run.duration", r["duration"] is None or 0 < r["duration"] <= LIMITS["duration"],
-               f"must lie in (0, {LIMITS['duration']:g}] (1/gamma)")]
+              ROTATIONS.entry("run.rotations", r["rotations"]),
+              ("run.duration", r["duration"] is None or DURATION.holds(r["duration"]),
+               DURATION.text())]
     check_run(cfg, checks)
     law = check_flow(cfg) if "flow" in cfg else FlowLaw().with_shear(1.0)
     from .bounds import check_flow_depth  # the model's own rule (grain units: v = 1)

@@ -1,7 +1,25 @@
-"""The bytes of a drum's arrays, frames and checkpoints: one count for its config's estimate
-(:func:`.schema.sizes`) and its model's memory check (:class:`.model.Drum`)."""
+"""The drum's sizes: the ranges of its keys (one rule for its config's resolver,
+:func:`.schema.resolve`, and its model's constructor, :class:`.model.Drum`; the shared
+ones in :mod:`fipy_granular.config.base`), and the bytes of its arrays, frames and
+checkpoints (one count for its config's estimate, :func:`.schema.sizes`, and its model's
+memory check)."""
 
-__all__ = ["bed_sizes"]
+from ...config.base import Range
+
+__all__ = ["bed_sizes", "RADIUS", "FILL", "OMEGA", "CELLS", "ROTATIONS", "OMEGA_UNITS"]
+
+#: the radius R of the disk, grain sizes (the model's: lengths of the mixture)
+RADIUS = Range(4, 10**4, "grain sizes", "length", low_open=True)
+#: the area fraction of the disk holding grains
+FILL = Range(0.05, 0.95)
+#: the angular speed, units of gamma (the model's: 1/time of the mixture)
+OMEGA = Range(0, 1.0, kind="rate", low_open=True)
+#: the config's word on omega's units (a quantity string)
+OMEGA_UNITS = 'units of gamma; a rotation rate is a quantity with [units], e.g. omega = "2 rpm"'
+#: the surface cells along the chord
+CELLS = Range(8, 10**6, count=True)
+#: the turns of a run
+ROTATIONS = Range(0, 1e5, low_open=True)
 
 
 def bed_sizes(n, n_rho, n_phi, states=0, frames=0, vtk=False):

@@ -47,8 +47,9 @@ import time
 import numpy as np
 
 from ..._jit import njit
-from ...config.base import check_memory, column_sizes
-from ...errors import ParameterError, check_count, check_positive, quote
+from ...config.base import (HEIGHT, LENGTH, ROWS, SLOPE_CELLS, SURFACE_LAYER, check_feed_rates,
+                             check_memory, column_sizes)
+from ...errors import ParameterError, check_positive
 from ...numerics.deposit import Deposit, exchange_all, layer_composition
 from ...numerics.flow_state import hysteresis_stops, percolation_relax, percolation_transport
 from ...numerics.kernel import (angle_and_fast_limit, downhill_angle, exact_exchange,
@@ -236,6 +237,8 @@ class Silo(SurfaceOnDeposit):
     mixture : Mixture
     length : float
         Width L; grains are poured at x = L and roll towards the wall x = 0.
+        1 to 1e6 grain sizes: every argument has its config key's range
+        (:class:`fipy_granular.config.base.Range`, in the mixture's units).
     nx : int, optional
         Cells along the slope (surface mesh and deposit columns); default 2 per
         grain size, ``ceil(2 L / d)``
@@ -306,18 +309,17 @@ class Silo(SurfaceOnDeposit):
         if not isinstance(mixture, Mixture):
             raise ParameterError(f"mixture = {mixture!r}: must be a fipy_granular.Mixture")
         self.mixture = mixture
-        self.length = check_positive("length", length)
-        self.height = check_positive("height", height)
-        self.nx = check_count("nx", default_cells(self.length, mixture.grain_size)
-                              if nx is None else nx, 3)
-        self.ny = check_count("ny", ny, 1)
+        # the configs' ranges (config/base.py: Range), in grain sizes d of the mixture
+        self.length = LENGTH.check("length", length, mixture)
+        self.height = HEIGHT.check("height", height, mixture)
+        self.nx = SLOPE_CELLS.check("nx", default_cells(self.length, mixture.grain_size)
+                                    if nx is None else nx)
+        self.ny = ROWS.check("ny", ny)
         check_memory(column_sizes(self.nx, self.ny, 0, False)["memory_bytes"],  # the config's
                      *(("nx", nx) if self.nx / self.length > self.ny / self.height else
                        ("ny", ny)), f"{self.nx} x {self.ny} deposit cells")
-        self.schedule = as_schedule(feed)
+        self.schedule = check_feed_rates(feed, as_schedule(feed), mixture)  # v d of the mixture
         J1, J2 = self.feed = tuple(float(j) for j in self.schedule.mean())
-        if not J1 + J2 > 0:
-            raise ParameterError(f"feed = {quote(feed)}: the mean J1 + J2 must be > 0")
         self.small_angle = bool(small_angle)
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
         self.dt_max = math.inf if dt_max is None else check_positive("dt_max", dt_max)
@@ -339,7 +341,7 @@ class Silo(SurfaceOnDeposit):
         self.dx = self.length / self.nx
         self.x = (np.arange(self.nx) + 0.5) * self.dx
         self.surface_layer = (mixture.grain_size if surface_layer is None
-                              else check_positive("surface_layer", surface_layer))
+                              else SURFACE_LAYER.check("surface_layer", surface_layer, mixture))
 
         b, h0, self.heap_angle = start_surface(mixture, self.x, self.x, floor, initial,
                                                heap_angle)

@@ -14,7 +14,8 @@ rule); :func:`build` the :class:`~.model.Silo`.
 
 import math
 
-from ...config.base import LIMITS, check_memory, column_sizes
+from ...config.base import (DURATION, HEIGHT, INFLUX, LENGTH, LIMITS, MIN_INFLUX, ROWS,
+                             SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes)
 from ...config.floors import floor_points, geometry_floor, geometry_source
 from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
@@ -172,9 +173,8 @@ def check_feed(cfg):
         return None  # J1, J2 are checked with the other keys
     for key in ("J1s", "J2s"):  # a table's rows: the cap of a constant feed, each
         for k, j in enumerate(f.get(key) or ()):
-            if not 0 <= j <= LIMITS["influx"]:
-                raise ConfigError(f"feed.{key}[{k}] = {quote(j)}: must lie in "
-                                  f"[0, {LIMITS['influx']:g}] v d")
+            if not INFLUX.holds(j):
+                raise ConfigError(f"feed.{key}[{k}] = {quote(j)}: {INFLUX.text()}")
     return feed_schedule(cfg)
 
 
@@ -328,22 +328,16 @@ def resolve(cfg, base_dir=None):
     """Fill the defaults of a silo config that depend on other keys, check every value and size."""
     s, f, r = cfg["silo"], cfg["feed"], cfg["run"]
     lim = LIMITS
-    length_ok = 1 <= s["length"] <= lim["length"]
+    length_ok = LENGTH.holds(s["length"])
     if s["nx"] is None:  # the default follows the width: 2 cells per grain size
         s["nx"] = default_cells(s["length"]) if length_ok else 3
-    checks = [("silo.length", length_ok,
-               f"must lie in [1, {lim['length']:g}] grain sizes (a silo of less than a grain "
-               "is none)"),
-              ("silo.nx", 3 <= s["nx"] <= lim["cells_1d"],
-               f"must lie in [3, {lim['cells_1d']}]"),
-              ("silo.surface_layer", 0 < s["surface_layer"] <= lim["surface_layer"],
-               f"must lie in (0, {lim['surface_layer']:g}] grain sizes"),
+    # the ranges the model's constructor checks too (config/base.py: Range)
+    checks = [LENGTH.entry("silo.length", s["length"]), SLOPE_CELLS.entry("silo.nx", s["nx"]),
+              SURFACE_LAYER.entry("silo.surface_layer", s["surface_layer"]),
               ("silo.initial", s["initial"] in ("empty", "heap"), "must be 'empty' or 'heap'"),
               ("silo.surface_renewal", s.get("surface_renewal") in (None,) + RENEWALS,
                "must be 'mixed' or 'stacked'"),
-              ("feed.J1", f["J1"] >= 0, "must be >= 0"), ("feed.J2", f["J2"] >= 0, "must be >= 0"),
-              ("feed.J1", f["J1"] <= lim["influx"], f"must be <= {lim['influx']:g} v d"),
-              ("feed.J2", f["J2"] <= lim["influx"], f"must be <= {lim['influx']:g} v d"),
+              INFLUX.entry("feed.J1", f["J1"]), INFLUX.entry("feed.J2", f["J2"]),
               ("run.rise", r["rise"] > 0, "must be > 0"),
               ("run.rise", r["rise"] <= lim["rise"], f"must be <= {lim['rise']:g} grain sizes"),
               ("run.output", r["output"] in (None, "vtk", "xdmf"), "must be 'vtk' or 'xdmf'"),
@@ -359,26 +353,23 @@ def resolve(cfg, base_dir=None):
         check_flow(cfg)
     schedule = check_feed(cfg)
     J = sum(schedule.mean()) if schedule is not None else f["J1"] + f["J2"]
-    if f["kind"] != "constant" and J < lim["min_influx"]:
-        raise ConfigError(f"feed.kind = {quote(f['kind'])}: the mean feed {J:.3g} must be >= "
-                          f"{lim['min_influx']:g} v d (the fill would never end)")
-    if J < lim["min_influx"]:
+    if f["kind"] != "constant" and not MIN_INFLUX.holds(J):
+        raise ConfigError(f"feed.kind = {quote(f['kind'])}: the mean feed {J:.3g} "
+                          f"{MIN_INFLUX.text()}")
+    if not MIN_INFLUX.holds(J):
         key = "feed.J1" if f["J1"] > f["J2"] else "feed.J2"
-        raise ConfigError(f"{key} = {quote(f[key[5:]])}: J1 + J2 = {J:.3g} must be >= "
-                          f"{lim['min_influx']:g} v d (the fill would never end)")
+        raise ConfigError(f"{key} = {quote(f[key[5:]])}: J1 + J2 = {J:.3g} {MIN_INFLUX.text()}")
     if s["heap_angle"] is not None:  # the repose angles' check: degrees, not radians
         try:
             check_angle("heap_angle", s["heap_angle"])
         except ParameterError as exc:
             raise ConfigError(f"silo.{exc}") from None
-    if r["duration"] is not None and not 0 < r["duration"] <= lim["duration"]:
-        raise ConfigError(f"run.duration = {quote(r['duration'])}: must lie in "
-                          f"(0, {lim['duration']:g}] (1/gamma)")
-    if s["height"] is not None and not 0 < s["height"] <= lim["height"]:
-        raise ConfigError(f"silo.height = {quote(s['height'])}: must lie in "
-                          f"(0, {lim['height']:g}] grain sizes")
-    if s["ny"] is not None and not 1 <= s["ny"] <= lim["cells_1d"]:
-        raise ConfigError(f"silo.ny = {quote(s['ny'])}: must lie in [1, {lim['cells_1d']}]")
+    if r["duration"] is not None and not DURATION.holds(r["duration"]):
+        raise ConfigError(f"run.duration = {quote(r['duration'])}: {DURATION.text()}")
+    if s["height"] is not None and not HEIGHT.holds(s["height"]):
+        raise ConfigError(f"silo.height = {quote(s['height'])}: {HEIGHT.text()}")
+    if s["ny"] is not None and not ROWS.holds(s["ny"]):
+        raise ConfigError(f"silo.ny = {quote(s['ny'])}: {ROWS.text()}")
     # the geometry file: found, a small regular file, a valid floor (a few points only)
     path, stored = geometry_source(s["geometry"], base_dir, "silo.geometry")
     floor_points(path, s["geometry"], "silo.geometry")
