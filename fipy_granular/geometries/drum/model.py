@@ -52,7 +52,7 @@ from .checkpoint import DrumCheckpoint
 from .kernels import arc_inside, drum_advance
 from .kernels_fast import drum_advance_fast
 from .kernels_flow import drum_advance_flow
-from .sizes import CELLS, FILL, OMEGA, RADIUS, ROTATIONS, bed_sizes
+from .sizes import CELLS, FILL, INITIAL, OMEGA, RADIUS, ROTATIONS, bed_sizes
 
 __all__ = ["Drum", "chord_offset", "check_thin_flow", "check_thick_flow", "check_flow_depth",
            "THIN_FLOW", "THICK_FLOW"]
@@ -302,10 +302,7 @@ class Drum(DrumCheckpoint):
                     or phi.min() < 0.0 or phi.max() > 1.0:
                 raise ParameterError("initial: must return finite phi1 in [0, 1], one per point")
             return phi
-        value = check_finite("initial", initial)
-        if not 0.0 <= value <= 1.0:
-            raise ParameterError(f"initial = {quote(initial)}: phi1 must lie in [0, 1]")
-        return np.full(np.shape(x), value)
+        return np.full(np.shape(x), INITIAL.check("initial", initial))  # the config's range
 
     # ------------------------------------------------------------------ state
     @property

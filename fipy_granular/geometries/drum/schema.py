@@ -17,7 +17,7 @@ from ...config.run import check_run, run_keys
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.stepping import DRUM_FAST_UPHILL, estimate_dt_drum, estimate_dt_drum_flow
 from ...physics.flow import FlowLaw
-from .sizes import CELLS, FILL, OMEGA, OMEGA_UNITS, RADIUS, ROTATIONS, bed_sizes
+from .sizes import CELLS, FILL, INITIAL, OMEGA, OMEGA_UNITS, RADIUS, ROTATIONS, bed_sizes
 
 __all__ = ["SCHEMA", "OPTIONAL", "STEPPING", "resolve", "estimate", "build", "duration",
            "sizes"]
@@ -121,7 +121,7 @@ def resolve(cfg, base_dir=None):
               ("drum.n", d["n"] is None or CELLS.holds(d["n"]), CELLS.text()),
               ("drum.surface_layer", d["surface_layer"] is None
                or SURFACE_LAYER.holds(d["surface_layer"]), SURFACE_LAYER.text()),
-              ("drum.initial", 0 <= d["initial"] <= 1, "must lie in [0, 1]"),
+              INITIAL.entry("drum.initial", d["initial"]),
               ROTATIONS.entry("run.rotations", r["rotations"]),
               ("run.duration", r["duration"] is None or DURATION.holds(r["duration"]),
                DURATION.text())]

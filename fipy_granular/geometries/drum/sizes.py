@@ -6,7 +6,8 @@ memory check)."""
 
 from ...config.base import Range
 
-__all__ = ["bed_sizes", "RADIUS", "FILL", "OMEGA", "CELLS", "ROTATIONS", "OMEGA_UNITS"]
+__all__ = ["bed_sizes", "RADIUS", "FILL", "OMEGA", "CELLS", "ROTATIONS", "OMEGA_UNITS",
+           "INITIAL"]
 
 #: the radius R of the disk, grain sizes (the model's: lengths of the mixture)
 RADIUS = Range(4, 10**4, "grain sizes", "length", low_open=True)
@@ -16,6 +17,8 @@ FILL = Range(0.05, 0.95)
 OMEGA = Range(0, 1.0, kind="rate", low_open=True)
 #: the config's word on omega's units (a quantity string)
 OMEGA_UNITS = 'units of gamma; a rotation rate is a quantity with [units], e.g. omega = "2 rpm"'
+#: phi_1 of the bed at t = 0 (a number; the model also takes a function of the position)
+INITIAL = Range(0, 1)
 #: the surface cells along the chord
 CELLS = Range(8, 10**6, count=True)
 #: the turns of a run
