@@ -170,6 +170,10 @@ def _cmd_geometry(args, command):
     if args.resume and getattr(args, "overwrite", False):
         raise _BadInput("--overwrite and --resume: contradictory (--overwrite replaces an "
                         "earlier run, --resume continues it); give one of them")
+    if getattr(args, "dry_run", False):  # the run's own estimate of this config; no writes
+        from .run.report import dry_run
+        print("\n".join(dry_run(cfg)))
+        return 0
     try:
         result = run_job(cfg, output=out, resume=args.resume, quiet=args.quiet,
                          overwrite=getattr(args, "overwrite", False))

@@ -392,6 +392,6 @@ def _lay(v1, v2, cap, i, a1, a2, where):
             a1, a2 = max(a1 - p1, 0.0), max(a2 - p2, 0.0)
             total = a1 + a2
         j += 1
-    if total > 1e-9 * cap.max():
+    if total > 0.0 and total > 1e-9 * cap.max():  # (the max only when something is left)
         raise ConfigError(f"{where}: its deposit fills the silo to the top; nothing to lay the "
                           "rolling grains on")

@@ -151,10 +151,14 @@ class DischargeGeometry(Geometry):
     def timed_parts(self, cfg, est):
         """A fill followed by its discharge is timed in two parts, each on its own sample
         with its kernels compiled first: the fill's (its geometry's) and the discharge's
-        (:func:`.sequence.discharge_sample`, of the deposit's cells)."""
-        if not is_combined(cfg):
-            return super().timed_parts(cfg, est)
+        (:func:`.sequence.discharge_sample`, of the deposit's cells).  A discharge of a
+        finished fill is timed on the same sample of its fill (at most 250,000 cells: the
+        whole deposit is not built for a dry run)."""
         from .sequence import discharge_sample, fill_config
+        if not is_combined(cfg):
+            fill = self._fill(cfg)
+            return [("", lambda: discharge_sample(cfg, fill=fill), fill.nx * fill.ny,
+                     est["steps"])]
         fcfg, geo, fill = fill_config(cfg), self._fill_geo(), self._fill(cfg)
         first = geo.timed_parts(fcfg, geo.estimate(fcfg))
         steps = schema.estimate(cfg, fill)["steps"]

@@ -15,7 +15,7 @@ import math
 
 from ...config.base import LIMITS, available_memory, check_all, column_sizes, gb
 from ...config.mixture import MIXTURE
-from ...config.run import run_keys
+from ...config.run import COORDINATES, run_keys
 from ...errors import ConfigError, ParameterError, quote
 from .axisymmetric import BEVERLOO_C_3D, beverloo_rate_3d
 from .kinematic import (BEVERLOO_C, BEVERLOO_K, KINEMATIC_B, beverloo_rate, bottom_rows,
@@ -67,7 +67,7 @@ BEVERLOO_KEYS = ("beverloo_c", "beverloo_k")
 
 #: the [run] keys of a discharge
 DISCHARGE_RUN = run_keys(
-    "duration", "frames", "vtk", "pictures", "checkpoint_seconds",
+    "duration", "frames", "vtk", "coordinates", "pictures", "checkpoint_seconds",
     duration=(float, None, "1/gamma: simulated time to discharge (overrides fraction), "
                            f"<= {LIMITS['duration']:g}", "time"),
     vtk=(bool, True, "write the ParaView series and outlet.csv at each frame"),
@@ -126,8 +126,10 @@ def resolve(cfg, fill):
         c["fill_state"] = fill.fingerprint
     elif c["fill_state"] != fill.fingerprint:
         raise ConfigError(f"discharge.fill = {quote(c['fill'])}: that fill has changed since this "
-                          "discharge was configured (it was re-run or overwritten); discharge it "
-                          "anew into another directory")
+                          "discharge began (re-run or overwritten); the discharge's output "
+                          "keeps it as it was (fill.npz): a --resume without options goes on "
+                          "from that copy; to discharge the fill as it is now, start anew "
+                          "(--overwrite, or another output directory)")
     if not combined:
         cfg["mixture"] = copy.deepcopy(fill.cfg["mixture"])
     rk = "discharge" if combined else "run"
@@ -172,6 +174,11 @@ def resolve(cfg, fill):
          f"must lie in (0, {lim['duration']:g}] (1/gamma)"),
         (f"{rk}.fraction", 0 < r["fraction"] <= 1, "must lie in (0, 1]"),
         (f"{rk}.cfl", 0 < r["cfl"] <= 0.5, "must lie in (0, 0.5]")])
+    if not combined:  # the series' points (the fill's [units] for metres: config.api checks)
+        check_all(cfg, [("run.coordinates", cfg["run"].get("coordinates") in
+                         (None,) + COORDINATES, "must be 'grains' or 'physical'")])
+        if cfg["run"].get("coordinates", "grains") in (None, "grains"):
+            cfg["run"].pop("coordinates", None)  # the default stays out: the hash is as before
     if c["outlet_x"] is not None:
         lo, hi = c["outlet_x"] - c["outlet_width"] / 2, c["outlet_x"] + c["outlet_width"] / 2
         if lo < 0 or hi > L * (1 + 1e-12):

@@ -92,18 +92,19 @@ def frame_times(cfg, until):
             + equal_parts(until, frames=cfg["run"]["frames"], start=t_fill)[1:])
 
 
-def discharge_sample(cfg, max_cells=250_000):
+def discharge_sample(cfg, max_cells=250_000, fill=None):
     """``(model, until)`` of a discharge like a combined run's, for timing its steps before
     the fill has run (the dry run; a tiny one compiles the kernels).
 
     On the fill's grid (a flat floor's with fewer rows when it has more than ``max_cells``
     cells), from a flat-topped bed of the volume the fill will pour (at most 95% of the
     room), half of each species, built as the run builds its discharge
-    (:func:`~.schema.build`).
+    (:func:`~.schema.build`).  ``fill``: a finished fill's :class:`~.fill.Fill` instead
+    of the combined config's planned one (the dry run of ``fipy-granular discharge``).
     """
     import copy
     from .schema import build
-    planned = plan_fill(cfg)[3]
+    planned = plan_fill(cfg)[3] if fill is None else fill
     fill = copy.copy(planned)
     if fill.flat:
         fill.ny = min(fill.ny, max(4, max_cells // fill.nx))
