@@ -432,7 +432,7 @@ _LAB_FEED = {"units": {"grain_size": "0.8 mm"}, "silo": {"length": 10.0, "nx": 2
     ({"kind": "table", "times": [0, "1 s"], "J1s": [1, 1], "J2s": [1, "-1 cm^2/s"]},
      "feed.J2s[1] = -"),
     ({"kind": "table", "times": ["0 s", True], "J1s": [1, 1], "J2s": [1, 1]},
-     "feed.times[1] = True: must be a number"),
+     "feed.times[1] = true: must be a number"),
     ({"kind": "table", "times": ["0 s"] * 10001, "J1s": [1, 1], "J2s": [1, 1]},
      "feed.times = ['0 s', "),   # too long to convert: refused by resolve, fast
 ])

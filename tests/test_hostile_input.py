@@ -408,7 +408,7 @@ def sweep_spec(axes, **base):
     ({"silo.nx": [20, 10**10]}, "sweep.axes.silo.nx = 10000000000"),
     ({"run.frames": [2, 10**9]}, "sweep.axes.run.frames"),
     ({"mixture.lam": [4.0, "x"]}, "sweep.axes.mixture.lam = [4.0, 'x']: mixed types"),
-    ({"mixture.lam": [1, True]}, "sweep.axes.mixture.lam = [1, True]: mixed types"),
+    ({"mixture.lam": [1, True]}, "sweep.axes.mixture.lam = [1, true]: mixed types"),
     ({"mixture.lam": [[1.0], [2.0]]}, "sweep.axes.mixture.lam"),
     ({"mixture.lam": [1.0] * 101, "feed.J1": [0.5] * 101}, "sweep.axes: 10201 cases"),
 ])

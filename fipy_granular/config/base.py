@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..errors import ConfigError, ParameterError, check_count, check_finite, quote
 
-__all__ = ["LIMITS", "check_type", "check_all", "name", "suggest",
+__all__ = ["LIMITS", "shown", "check_type", "check_all", "name", "suggest",
            "available_memory", "check_memory", "column_sizes", "gb", "size", "Range",
            "LENGTH", "HEIGHT", "SURFACE_LAYER", "SLOPE_CELLS", "ROWS", "INFLUX", "MIN_INFLUX",
            "FEED3D", "MIN_FEED3D", "DURATION", "check_feed_rates"]
@@ -190,31 +190,51 @@ def suggest(word, options):
     return f" (did you mean {aliases.get(close[0], close[0])!r}?)" if close else ""
 
 
+def shown(value):
+    """A config value as a message shows it: in TOML's spelling where Python's differs
+    (``true``/``false``, also inside lists), else :func:`~fipy_granular.errors.quote`."""
+    def toml(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, list):
+            return "[" + ", ".join(toml(x) for x in v) + "]"
+        return repr(v)
+    if isinstance(value, bool) or (isinstance(value, list) and len(value) <= 100
+                                   and any(isinstance(v, bool) for v in value)):
+        return quote(_Shown(toml(value)))
+    return quote(value)
+
+
+class _Shown(str):
+    def __repr__(self):
+        return str(self)
+
+
 def check_type(where, value, kind):
     if kind is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{where} = {quote(value)}: must be true or false")
+            raise ConfigError(f"{where} = {shown(value)}: must be true or false")
         return value
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where} = {quote(value)}: must be an integer")
+            raise ConfigError(f"{where} = {shown(value)}: must be an integer")
         return value
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{where} = {quote(value)}: must be a number")
+            raise ConfigError(f"{where} = {shown(value)}: must be a number")
         try:
             value = float(value)
         except OverflowError:
-            raise ConfigError(f"{where} = {quote(value)}: must be finite") from None
+            raise ConfigError(f"{where} = {shown(value)}: must be finite") from None
         if not math.isfinite(value):
-            raise ConfigError(f"{where} = {quote(value)}: must be finite")
+            raise ConfigError(f"{where} = {shown(value)}: must be finite")
         return value
     if kind is list:
         if not isinstance(value, list) or not 1 <= len(value) <= 10000:
-            raise ConfigError(f"{where} = {quote(value)}: must be a list of 1 to 10000 numbers")
+            raise ConfigError(f"{where} = {shown(value)}: must be a list of 1 to 10000 numbers")
         return [check_type(f"{where}[{k}]", v, float) for k, v in enumerate(value)]
     if not isinstance(value, str):
-        raise ConfigError(f"{where} = {quote(value)}: must be a string")
+        raise ConfigError(f"{where} = {shown(value)}: must be a string")
     return value
 
 
@@ -223,7 +243,7 @@ def check_all(cfg, checks):
     for key, ok, why in checks:
         if not ok:
             section, field = key.split(".")
-            raise ConfigError(f"{key} = {quote(cfg[section][field])}: {why}")
+            raise ConfigError(f"{key} = {shown(cfg[section][field])}: {why}")
 
 
 def available_memory():

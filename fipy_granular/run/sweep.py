@@ -30,6 +30,7 @@ import os
 from pathlib import Path
 
 from ..config.api import config_hash, resolve, schema_of
+from ..config.base import shown
 from ..config.files import read_toml
 from ..config.floors import geometry_source
 from ..errors import CheckpointError, ConfigError
@@ -167,7 +168,7 @@ def _load(source, base_dir=None):
             raise ConfigError(f"sweep.axes.{path} = {quote(values)}: values must be numbers, "
                               "strings or booleans")
         if len(kinds) > 1:
-            raise ConfigError(f"sweep.axes.{path} = {quote(values)}: mixed types "
+            raise ConfigError(f"sweep.axes.{path} = {shown(values)}: mixed types "
                               f"({', '.join(kinds)}); give values of one type")
     if mode == "zip" and len({len(v) for v in axes.values()}) > 1:
         raise ConfigError("sweep.axes: with mode = 'zip' every axis needs the same length "
