@@ -151,7 +151,11 @@ def two_gb(monkeypatch):
 def test_a_deposit_larger_than_the_memory_is_refused(two_gb, raw, key):
     msg = refused(lambda: cfgmod.resolve(raw), key)
     assert re.search(r"need (about|at least) [\d.]+ GB of memory, this machine has 2 GB "
-                     "available$", msg), msg
+                     "available(; or coarser cells .*)?$", msg), msg
+    # a size set by the default grid (2 cells per grain size) says how to coarsen it; one
+    # the config gave (nx, ny) does not
+    named = key.split(" = ")[0] in ("silo.nx", "silo.ny")
+    assert ("set silo.nx and silo.ny" in msg) is not named, msg
 
 
 def _free_memory_now():

@@ -272,20 +272,21 @@ def available_memory():
     return min(found) if found else None
 
 
-def check_memory(need, key, value, what, lower=False, error=ParameterError):
+def check_memory(need, key, value, what, lower=False, error=ParameterError, hint=""):
     """Refuse arrays of ``need`` bytes that do not fit in :func:`available_memory`.
 
     The one check of a config's resolver (``error=ConfigError``, ``key`` dotted) and of
     a model's constructor (a ParameterError naming its argument): one line naming
     ``key = value``, ``what`` is being allocated ("200 x 400 deposit cells"), the bytes
-    needed (``lower``: at least) and those available.  Nothing is refused when the
+    needed (``lower``: at least) and those available, then ``hint`` (the way out a
+    config has, e.g. "; or coarser cells: ...").  Nothing is refused when the
     available memory cannot be read.
     """
     avail = available_memory()
     if avail is None or need <= avail:
         return
     raise error(f"{key} = {quote(value)}: {what} need {'at least' if lower else 'about'} "
-                f"{gb(need)} of memory, this machine has {gb(avail)} available")
+                f"{gb(need)} of memory, this machine has {gb(avail)} available{hint}")
 
 
 def column_sizes(nx, ny, frames, vtk):

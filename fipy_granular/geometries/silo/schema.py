@@ -320,8 +320,12 @@ def _check_memory(cfg, ny, ny_key, lower=False):
     # the finer direction (cells per grain size) is the one that is too large
     key = "silo.nx" if nx / s["length"] > ny / max(height, 1e-300) else ny_key
     section, field = key.split(".")
+    # a size that is the default grid's (2 cells per grain size) says how to coarsen it
+    hint = "" if key in ("silo.nx", "silo.ny") else (
+        "; or coarser cells than the default d/2: set silo.nx and silo.ny (README, 'The grid "
+        "follows the width', gives the layers' error for cells up to 4 d)")
     check_memory(column_sizes(nx, ny, r["frames"], r["vtk"])["memory_bytes"], key,
-                 cfg[section][field], f"{nx} x {ny} deposit cells", lower, ConfigError)
+                 cfg[section][field], f"{nx} x {ny} deposit cells", lower, ConfigError, hint)
 
 
 def resolve(cfg, base_dir=None):
