@@ -90,8 +90,9 @@ def test_the_python_api_takes_the_same_rule():
     assert cyl.nr == default_cells(30.0) == 60
     # and the config of the same width (in grain sizes) resolves to the same cells
     assert resolve({"silo": {"length": 75.0}})["silo"]["nx"] == silo.nx
-    with pytest.raises(fg.ParameterError, match="^height = None"):
-        fg.Silo(mix, length=150.0, ny=40)
+    # without height: the config's default height (room for run.rise = 50 d), in its units
+    assert fg.Silo(mix, length=150.0, ny=40).height == \
+        resolve({"silo": {"length": 75.0}})["silo"]["height"] * mix.grain_size
 
 
 def _mean_wavelength(silo):

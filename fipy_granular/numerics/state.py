@@ -18,7 +18,7 @@ from ..physics.mixture import check_angle
 from .stepping import BROKEN, FULL, MAX_STEPS, THETA_MAX
 
 __all__ = ["SurfaceOnDeposit", "start_surface", "heap_line", "area_to_heap", "column_state_spec",
-           "default_cells", "CELLS_PER_GRAIN"]
+           "default_cells", "default_rows", "fill_height", "CELLS_PER_GRAIN"]
 
 #: cells per grain size of the default grid along the slope (the 2-D silo's ``nx``, the
 #: cylinder's ``nr``): the layer wavelength converges at first order in dx/d, within about
@@ -41,6 +41,23 @@ def default_cells(span, grain_size=1.0, least=3):
     if not math.isfinite(cells):
         raise ParameterError(f"span = {quote(span)}: must be finite")
     return max(int(least), int(math.ceil(cells)))
+
+
+def default_rows(height, grain_size=1.0):
+    """The default number of cell rows of a deposit ``height`` high: ``CELLS_PER_GRAIN`` per
+    grain size, ``ceil(2 H / d)`` (the configs' ``silo.ny`` and ``cylinder.nz``, and the
+    Python API's ``ny`` and ``nz``)."""
+    return max(1, int(math.ceil(CELLS_PER_GRAIN * float(height) / float(grain_size))))
+
+
+def fill_height(initial, foot, steepest, from_wall, poured, width, margin, scale=1.0):
+    """The height of deposit a fill needs: the highest of the initial surface and the
+    steepest heap rising from the wall's foot (``foot + steepest * from_wall * scale``),
+    plus the area ``poured`` spread over ``width``, plus ``margin`` (the pour column's
+    first rolling layer).  The one rule of a config's default ``silo.height`` (its plan)
+    and of ``fg.Silo(..., height=None)``."""
+    return (float(np.max(np.maximum(initial, foot + steepest * from_wall * scale)))
+            + poured / width + margin)
 
 
 def heap_line(floor, foot, slope, from_wall, scale=1.0):

@@ -4,10 +4,35 @@ import math
 
 import numpy as np
 
+from ...config.base import check_memory, column_sizes
 from ...errors import ParameterError, check_finite, check_positive
-from ...numerics.state import area_to_heap, heap_line
+from ...numerics.state import area_to_heap, fill_height, heap_line
 
-__all__ = ["fill_duration"]
+__all__ = ["fill_duration", "default_height", "check_deposit_memory", "DEFAULT_RISE"]
+
+#: the rise a ``fg.Silo`` built without ``height`` has room for, in grain sizes: the
+#: configs' default ``run.rise`` (:data:`fipy_granular.config.run.RUN`)
+DEFAULT_RISE = 50.0
+
+
+def default_height(mixture, length, x, floor, initial, schedule, rise=None):
+    """The deposit height of ``fg.Silo(..., height=None)``: what a fill rising ``rise``
+    (default :data:`DEFAULT_RISE` grain sizes, the configs' ``run.rise``) over its heap
+    needs, by the configs' rule (:func:`~fipy_granular.numerics.state.fill_height`: the
+    steepest repose angle's heap from the wall, the poured area over the width, a margin
+    of 5 d or the peak feed's rolling layer ``J / v``), rounded up to a whole grain size.
+
+    ``x`` the cell centres, ``floor`` and ``initial`` the floor and the initial surface
+    on them (:func:`~fipy_granular.numerics.state.start_surface`), ``schedule`` the feed.
+    """
+    d = mixture.grain_size
+    rise = DEFAULT_RISE * d if rise is None else rise
+    angles = mixture.angles
+    heap = heap_line(floor, floor[0], math.tan(0.5 * (angles[0] + angles[1])), x)
+    poured = area_to_heap(heap, initial, length, len(x)) + rise * length
+    margin = max(5.0 * d, schedule.max_rate() / mixture.v)
+    need = fill_height(initial, floor[0], math.tan(max(angles)), x, poured, length, margin)
+    return math.ceil(need / d) * d
 
 
 def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000):
@@ -60,3 +85,15 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     if schedule is not None:  # the time the schedule takes to pour it, exactly
         return schedule.time_to_pour(area + rise * length)
     return (area + rise * length) / J
+
+
+def check_deposit_memory(silo, given):
+    """Refuse a deposit of ``silo.nx x silo.ny`` cells that does not fit in the memory
+    (:func:`~fipy_granular.config.base.check_memory`, the configs' check), naming the
+    argument that sets the finer direction: ``nx`` or ``ny`` where given (``given``: the
+    constructor's arguments), else ``height`` or ``length``, which set their defaults."""
+    finer_x = silo.nx / silo.length > silo.ny / silo.height
+    order = ("nx", "length") if finer_x else ("ny", "height", "length")
+    name = next(k for k in order if given[k] is not None)
+    check_memory(column_sizes(silo.nx, silo.ny, 0, False)["memory_bytes"], name, given[name],
+                 f"{silo.nx} x {silo.ny} deposit cells")

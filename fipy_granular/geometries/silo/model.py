@@ -27,18 +27,15 @@ into the volumes of step 2, and in the step size:
   ``gamma R cos^2(theta) dt/dx <= fast_uphill``
   (:func:`~fipy_granular.numerics.stepping.fast_dt`).
 
-Either way the step lands exactly on the times at which output is due.
-Steps 1 and 2 and the step size are one compiled function
-(``_begin_step``) that both backends call; they differ only in step 3:
-``backend="numba"`` runs the whole loop compiled
-(:func:`~fipy_granular.numerics.kernel.update_surface`); ``backend="fipy"``
-advances the conservation laws with FiPy terms
-(:class:`~fipy_granular.numerics.fipy_flow.FipySurface`) - the same
-discretisation, one solve per variable and step, for reference and tests.
+Either way the step lands exactly on the times at which output is due.  Steps 1 and 2
+and the step size are one compiled function (``_begin_step``) that both backends call;
+they differ only in step 3: ``backend="numba"`` runs the whole loop compiled
+(:func:`~fipy_granular.numerics.kernel.update_surface`); ``backend="fipy"`` advances the
+conservation laws with FiPy terms (:class:`~fipy_granular.numerics.fipy_flow.FipySurface`)
+- the same discretisation, one solve per variable and step, for reference and tests.
 
-:meth:`Silo.advance` only evolves the state to a given time; output times,
-writers, checkpoints and stops belong to the
-:class:`~fipy_granular.run.controller.Controller`.
+:meth:`Silo.advance` only evolves the state to a given time; output times, writers,
+checkpoints and stops belong to the :class:`~fipy_granular.run.controller.Controller`.
 """
 
 import math
@@ -47,22 +44,21 @@ import time
 import numpy as np
 
 from ..._jit import njit
-from ...config.base import (HEIGHT, LENGTH, ROWS, SLOPE_CELLS, SURFACE_LAYER, check_feed_rates,
-                             check_memory, column_sizes)
+from ...config.base import HEIGHT, LENGTH, ROWS, SLOPE_CELLS, SURFACE_LAYER, check_feed_rates
 from ...errors import ParameterError, check_positive
 from ...numerics.deposit import Deposit, exchange_all, layer_composition
 from ...numerics.flow_state import hysteresis_stops, percolation_relax, percolation_transport
 from ...numerics.kernel import (angle_and_fast_limit, downhill_angle, exact_exchange,
                                 exact_exchange_flow, exchange_rates, exchange_rates_flow,
                                 face_directions, update_surface, update_surface_flow)
-from ...numerics.state import SurfaceOnDeposit, default_cells, start_surface
+from ...numerics.state import SurfaceOnDeposit, default_cells, default_rows, start_surface
 from ...numerics.stepping import (BROKEN, FULL, OK, PAUSED, THETA_MAX, check_reference,
                                   check_stepping, end_step, flow_fast_dt,
                                   flow_stable_dt, land_on, pour_speed, stable_dt)
 from ...physics.feed import Constant, Sine, Table, as_schedule
 from ...physics.flow import flow_law
 from ...physics.mixture import Mixture
-from .fill import fill_duration
+from .fill import check_deposit_memory, default_height, fill_duration
 
 __all__ = ["Silo", "fill_duration"]
 #: kinds of a feed piece in the compiled loop (see :func:`_step_rates`)
@@ -244,10 +240,11 @@ class Silo(SurfaceOnDeposit):
         grain size, ``ceil(2 L / d)``
         (:func:`~fipy_granular.numerics.state.default_cells`, the configs' rule;
         README, "Grid").
-    height : float
-        Height H of the cross-section kept as the deposit (required).
-    ny : int
-        Cell rows of the deposit mesh.
+    height : float, optional
+        Height H of the cross-section kept as the deposit; default room for a rise of
+        50 d over the heap, the configs' rule (:func:`.fill.default_height`).
+    ny : int, optional
+        Cell rows of the deposit mesh; default 2 per grain size, ``ceil(2 H / d)``.
     feed : (float, float) or schedule
         Influx ``(J_1, J_2)`` at the pour point, volume per unit time and
         cell width (``v R_a = J_a`` there; eq. dot_R's boundary), or a
@@ -311,14 +308,19 @@ class Silo(SurfaceOnDeposit):
         self.mixture = mixture
         # the configs' ranges (config/base.py: Range), in grain sizes d of the mixture
         self.length = LENGTH.check("length", length, mixture)
-        self.height = HEIGHT.check("height", height, mixture)
         self.nx = SLOPE_CELLS.check("nx", default_cells(self.length, mixture.grain_size)
                                     if nx is None else nx)
-        self.ny = ROWS.check("ny", ny)
-        check_memory(column_sizes(self.nx, self.ny, 0, False)["memory_bytes"],  # the config's
-                     *(("nx", nx) if self.nx / self.length > self.ny / self.height else
-                       ("ny", ny)), f"{self.nx} x {self.ny} deposit cells")
         self.schedule = check_feed_rates(feed, as_schedule(feed), mixture)  # v d of the mixture
+        self.dx = self.length / self.nx
+        self.x = (np.arange(self.nx) + 0.5) * self.dx
+        b, h0, self.heap_angle = start_surface(mixture, self.x, self.x, floor, initial,
+                                               heap_angle)
+        self.height = HEIGHT.check("height", default_height(
+            mixture, self.length, self.x, b, h0, self.schedule) if height is None else height,
+            mixture)
+        self.ny = ROWS.check("ny", default_rows(self.height, mixture.grain_size)
+                             if ny is None else ny)
+        check_deposit_memory(self, dict(length=length, nx=nx, height=height, ny=ny))
         J1, J2 = self.feed = tuple(float(j) for j in self.schedule.mean())
         self.small_angle = bool(small_angle)
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
@@ -338,13 +340,8 @@ class Silo(SurfaceOnDeposit):
         if backend == "fipy":
             self.flow.refuse_unsupported("the FiPy backend (use backend='numba')")
         self._fl = self._flow_params()
-        self.dx = self.length / self.nx
-        self.x = (np.arange(self.nx) + 0.5) * self.dx
         self.surface_layer = (mixture.grain_size if surface_layer is None
                               else SURFACE_LAYER.check("surface_layer", surface_layer, mixture))
-
-        b, h0, self.heap_angle = start_surface(mixture, self.x, self.x, floor, initial,
-                                               heap_angle)
         self.deposit = Deposit(self.length, self.nx, self.height, self.ny, floor=b,
                                surface_layer=self.surface_layer,
                                surface_renewal=surface_renewal)

@@ -22,7 +22,8 @@ from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config
                             nominal_fastest, shear_blame)
 from ...config.run import RUN, check_run
 from ...errors import ConfigError, ParameterError, quote
-from ...numerics.state import area_to_heap, default_cells, heap_line
+from ...numerics.state import (area_to_heap, default_cells, default_rows, fill_height,
+                               heap_line)
 from ...numerics.stepping import estimate_dt_slab, nominal_cos2
 from ...physics.mixture import check_angle
 from .output import frame_bytes, frame_defaults
@@ -224,7 +225,7 @@ def plan(cfg, base_dir=None):
     # the margin over the heap: 5 d, or the peak feed's rolling layer, which the first step
     # (nothing rolls yet: no uphill limit) may lay in the pour column at once
     margin = max(5.0, peak_feed(cfg))
-    need = float(np.max(np.maximum(initial, floor[0] + slope * x * L))) + poured / L + margin
+    need = fill_height(initial, floor[0], slope, x, poured, L, margin, L)
     return dict(floor=floor, initial=initial, duration=duration, poured=poured, need=need,
                 area_to_heap=area)
 
@@ -383,8 +384,8 @@ def resolve(cfg, base_dir=None):
     poured_lb = r["duration"] * J if r["duration"] is not None else r["rise"] * s["length"]
     ny_key = _rows_key(cfg, poured_lb)
     ny_lb = (s["ny"] if s["ny"] is not None else
-             int(math.ceil(2 * (s["height"] if s["height"] is not None
-                                else poured_lb / s["length"] + 5.0))))
+             default_rows(s["height"] if s["height"] is not None
+                          else poured_lb / s["length"] + 5.0))
     _check_memory(cfg, max(ny_lb, 1), ny_key, lower=s["ny"] is None and s["height"] is None)
     p = plan(cfg)
     _check_steps(cfg, p["area_to_heap"])
@@ -401,7 +402,7 @@ def resolve(cfg, base_dir=None):
                           f"{math.ceil(p['need'])} grain sizes (poured {p['poured']:.4g} "
                           f"over L = {s['length']:g} plus the slope); raise it or lower run.rise")
     if s["ny"] is None:
-        ny = int(math.ceil(2 * s["height"]))
+        ny = default_rows(s["height"])
         if ny > lim["cells_1d"]:
             key = ny_key
             section, field = key.split(".")
