@@ -68,3 +68,22 @@ def test_a_default_too_large_for_the_memory_names_the_argument_that_sets_it(monk
     with pytest.raises(ParameterError, match=r"^ny = 200000: 200 x 200000 deposit"):
         fg.Silo(mix, 100.0, height=200.0, ny=200000)
     assert math.isfinite(fg.Silo(mix, 100.0).height)
+
+
+@pytest.mark.parametrize("radius, raw", [(50.0, {}), (23.0, {"spout_radius": 3.0})])
+def test_the_cylinders_default_height_and_rows_are_the_configs(radius, raw):
+    cfg = resolve({"cylinder": {"radius": radius, **raw}})
+    c = cfg["cylinder"]
+    cyl = fg.CylindricalSilo(fg.presets.stratification(), radius,
+                             spout_radius=raw.get("spout_radius"))
+    assert (cyl.height, cyl.nz, cyl.nr) == (c["height"], c["nz"], c["nr"])
+
+
+def test_a_cylinders_default_too_large_for_the_memory_names_the_argument(monkeypatch):
+    import fipy_granular.config.base as base
+    monkeypatch.setattr(base, "available_memory", lambda: 1e8)
+    mix = fg.presets.stratification()
+    with pytest.raises(ParameterError, match=r"^radius = 2000\.0: 4000 x \d+ deposit cells"):
+        fg.CylindricalSilo(mix, 2000.0)
+    with pytest.raises(ParameterError, match=r"^nz = 100000: 100 x 100000 deposit cells"):
+        fg.CylindricalSilo(mix, 50.0, height=60.0, nz=100000)

@@ -65,19 +65,19 @@ import time
 import numpy as np
 
 from ..._jit import njit
-from ...config.base import (FEED3D, HEIGHT, LENGTH, MIN_FEED3D, ROWS, SLOPE_CELLS,
-                             SURFACE_LAYER, check_memory, column_sizes)
+from ...config.base import FEED3D, HEIGHT, LENGTH, MIN_FEED3D, ROWS, SLOPE_CELLS, SURFACE_LAYER
 from ...errors import ParameterError, check_finite, check_positive, quote
 from ...numerics import rings as ck
 from ...numerics import rings_flow as rf
 from ...numerics.deposit import Deposit, exchange_all, surface_composition
 from ...numerics.kernel import downhill_angle, exchange_rates, face_directions
-from ...numerics.state import SurfaceOnDeposit, default_cells, start_surface
+from ...numerics.state import SurfaceOnDeposit, default_cells, default_rows, start_surface
 from ...numerics.stepping import (BROKEN, FULL, OK, PAUSED, THETA_MAX, check_reference,
                                   check_stepping, end_step, fast_dt_rings, land_on, stable_dt)
 from ...physics.flow import flow_law
 from ...physics.mixture import Mixture
 from . import flow as cf
+from .sizes import check_section_memory, default_height
 
 __all__ = ["CylindricalSilo", "CylindricalDeposit", "fill_duration_cylindrical"]
 
@@ -285,10 +285,11 @@ class CylindricalSilo(SurfaceOnDeposit):
         Rings of ``[r_s, r_w]`` (surface mesh and deposit columns); default 2 per
         grain size of the wall radius, ``ceil(2 r_w / d)``, so ``dr <= d/2``
         (:func:`~fipy_granular.numerics.state.default_cells`, the configs' rule).
-    height : float
-        Height H of the (r, z) section kept as the deposit (required).
-    nz : int
-        Rows of the deposit section.
+    height : float, optional
+        Height H of the (r, z) section kept as the deposit; default room for a rise of
+        50 d over the cone, the configs' rule (:func:`.sizes.default_height`).
+    nz : int, optional
+        Rows of the deposit section; default 2 per grain size, ``ceil(2 H / d)``.
     feed : (float, float), optional
         Volume rates ``(Q_1, Q_2)`` through the spout (volume per unit time);
         default ``pi r_s v d`` each (one grain layer per unit rim length).
@@ -342,12 +343,18 @@ class CylindricalSilo(SurfaceOnDeposit):
         if self.spout_radius >= self.radius:
             raise ParameterError(f"spout_radius = {quote(spout_radius)}: must be smaller than "
                                  f"radius = {self.radius:g}")
-        self.height = HEIGHT.check("height", height, mixture)
         self.nr = SLOPE_CELLS.check("nr", default_cells(self.radius, d) if nr is None else nr)
-        self.nz = ROWS.check("nz", nz)
-        check_memory(column_sizes(self.nr, self.nz, 0, False)["memory_bytes"],  # the config's
-                     *(("nr", nr) if self.nr > self.nz else ("nz", nz)),
-                     f"{self.nr} x {self.nz} deposit cells")
+        self.dr = (self.radius - self.spout_radius) / self.nr
+        self.faces, self.face_area, self.area = ck.ring_geometry(self.spout_radius, self.dr,
+                                                                 self.nr)
+        self.r = 0.5 * (self.faces[1:] + self.faces[:-1])
+        b, h0, self.heap_angle = start_surface(mixture, self.r, self.radius - self.r, floor,
+                                               initial, heap_angle)
+        self.height = HEIGHT.check("height", default_height(
+            mixture, self.radius, self.spout_radius, self.r, self.area, b, h0)
+            if height is None else height, mixture)
+        self.nz = ROWS.check("nz", default_rows(self.height, d) if nz is None else nz)
+        check_section_memory(self, dict(radius=radius, nr=nr, height=height, nz=nz))
         if feed is None:
             q = math.pi * self.spout_radius * mixture.v * d
             feed = (q, q)
@@ -377,14 +384,8 @@ class CylindricalSilo(SurfaceOnDeposit):
         if backend == "fipy":  # as the 2-D silo's: no percolation_speed, no start_angle
             self.flow.refuse_unsupported("the FiPy backend (use backend='numba')")
         self._fl = cf.flow_params(self.flow, self.feed, self.spout_radius, mixture.v)
-        self.dr = (self.radius - self.spout_radius) / self.nr
-        self.faces, self.face_area, self.area = ck.ring_geometry(self.spout_radius, self.dr,
-                                                                 self.nr)
-        self.r = 0.5 * (self.faces[1:] + self.faces[:-1])
         self.surface_layer = (d if surface_layer is None
                               else SURFACE_LAYER.check("surface_layer", surface_layer, mixture))
-        b, h0, self.heap_angle = start_surface(mixture, self.r, self.radius - self.r, floor,
-                                               initial, heap_angle)
         self.deposit = CylindricalDeposit(self.spout_radius, self.radius, self.nr, self.height,
                                           self.nz, floor=b, surface_layer=self.surface_layer)
         phi_feed = Q1 / (Q1 + Q2)

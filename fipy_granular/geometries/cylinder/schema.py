@@ -19,7 +19,7 @@ from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.run import RUN, check_run
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.rings import ring_geometry
-from ...numerics.state import default_cells, heap_line
+from ...numerics.state import default_cells, default_rows, fill_height, heap_line
 from ...numerics.stepping import estimate_dt_rings, estimate_dt_rings_flow, nominal_cos2
 from ...physics.mixture import check_angle
 from .output import VIEW3D_CELLS, frame_bytes, view3d_bytes
@@ -144,7 +144,7 @@ def resolve(cfg, base_dir=None):
         raise ConfigError(f"cylinder.height = {quote(c['height'])}: the fill needs about "
                           f"{math.ceil(p['need'])} grain sizes; raise it or lower run.rise")
     if c["nz"] is None:
-        c["nz"] = int(math.ceil(2 * c["height"]))
+        c["nz"] = default_rows(c["height"])
     est = estimate(cfg)
     key = "cylinder.nr" if c["nr"] > c["nz"] else "cylinder.nz"
     check_memory(est["memory_bytes"], key, c[key[9:]], f"{c['nr']} x {c['nz']} deposit cells",
@@ -195,7 +195,7 @@ def plan(cfg, base_dir=None):
     else:
         poured = float((np.maximum(cone - initial, 0.0) * area).sum()) + r["rise"] * annulus
         duration = poured / Q
-    need = float(np.max(np.maximum(initial, floor[-1] + steep * (rw - rc)))) + poured / annulus + 5
+    need = fill_height(initial, floor[-1], steep, rw - rc, poured, annulus, 5)
     return dict(floor=floor, initial=initial, feed=(Q1, Q2), poured=poured, duration=duration,
                 need=need, rings=nr)
 
@@ -233,5 +233,5 @@ def section_size(cfg, p=None):
         height = c["height"]
     else:
         height = float(math.ceil((plan(cfg) if p is None else p)["need"]))
-    nz = c["nz"] if c["nz"] is not None else int(math.ceil(2 * height))
+    nz = c["nz"] if c["nz"] is not None else default_rows(height)
     return height, nz
