@@ -30,6 +30,7 @@ import numpy as np
 
 import fipy_granular as fg
 from fipy_granular.geometries.silo.output import DepositXDMF, silo_datasets
+from fipy_granular.io.xdmf import GZIP_LEVEL
 from fipy_granular.io.vtk import VTKSeries
 
 LAB = dict(length=1000.0, nx=1000, height=1300.0, ny=1300)
@@ -46,9 +47,9 @@ WRITERS = [  # (label, format, options)
     ("VTK float32, lab arrays, lzma", "vtk", dict(precision="float32", fields="lab",
                                                  compressor="lzma")),
     ("VTK float64, lab arrays, zlib 5", "vtk", dict(fields="lab")),
-    ("XDMF float64, 7 arrays, gzip 4", "xdmf", dict(precision="float64", fields=None)),
-    ("XDMF float64, lab arrays, gzip 4", "xdmf", dict(precision="float64", fields="lab")),
-    ("XDMF float32, lab arrays, gzip 4", "xdmf", dict(precision="float32", fields="lab")),
+    (f"XDMF float64, 7 arrays, gzip {GZIP_LEVEL}", "xdmf", dict(precision="float64", fields=None)),
+    (f"XDMF float64, lab arrays, gzip {GZIP_LEVEL}", "xdmf", dict(precision="float64", fields="lab")),
+    (f"XDMF float32, lab arrays, gzip {GZIP_LEVEL}", "xdmf", dict(precision="float32", fields="lab")),
 ]
 
 
@@ -133,7 +134,7 @@ SERIES = [  # (label, make the writer of a frame, write(silo), in a directory)
     ("VTK today: float64, 7 arrays, zlib 5", lambda d: vtk_writer(d)),
     ("VTK float32, lab arrays, zlib 5", lambda d: vtk_writer(d, precision="float32",
                                                              fields="lab")),
-    ("XDMF float32, lab arrays, gzip 4", lambda d: xdmf_writer(d)),
+    (f"XDMF float32, lab arrays, gzip {GZIP_LEVEL}", lambda d: xdmf_writer(d)),
 ]
 
 

@@ -5,7 +5,7 @@
 - ``<stem>_mesh.h5``: the mesh, once (``/geometry``: points ``(n, 2)``
   float64, ``/topology``: quadrilaterals ``(cells, 4)`` int32);
 - ``<stem>_NNNNN.h5``: one HDF5 file per frame, one dataset per cell array
-  (gzip level 4 with the shuffle filter, chunked);
+  (gzip level 1 with the shuffle filter, chunked);
 - ``<stem>.xdmf``: the index, a temporal collection whose frames point at
   those files, rewritten after every frame.
 
@@ -57,8 +57,10 @@ from .vtk import _check_frames, check_scale
 
 __all__ = ["XDMFSeries", "read_series", "GZIP_LEVEL"]
 
-#: gzip level of the HDF5 datasets (4: within a few percent of 9, several times faster)
-GZIP_LEVEL = 4
+#: gzip level of the HDF5 datasets: 1 (the 41 float32 frames of the laboratory cell, README
+#: "Output follows the size": 166 MB in 4.9 s of compression, against 159 MB in 7.6 s at
+#: level 4, itself within a few percent of 9 and several times faster)
+GZIP_LEVEL = 1
 
 #: the bytes of a dataset compressed between two looks at a write's ``interrupt``
 _SLICE_BYTES = 4 << 20
