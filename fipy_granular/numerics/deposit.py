@@ -349,12 +349,17 @@ class Deposit:
     def volume2(self):
         return self._merged()[1]
 
-    def fields(self):
-        """``phi1, phi2, fill, t_laid, volume1, volume2`` as (ny, nx) arrays."""
+    def fields(self, names=None):
+        """``phi1, phi2, fill, t_laid, volume1, volume2, floor`` as (ny, nx) arrays.
+
+        ``names`` (optional): the arrays wanted; ``phi2`` and ``floor``, two more passes
+        over the deposit, are computed only when wanted (a lab frame writes neither)."""
         v1, v2, _, phi1, t_laid, fill = self._merged(views=True)
-        floor = 1.0 - self.cap / (self.dx * self.dy)
-        return dict(phi1=phi1, phi2=1.0 - phi1, fill=fill, t_laid=t_laid,
-                    volume1=v1, volume2=v2, floor=floor)
+        want = (lambda k: True) if names is None else (lambda k: k in names)
+        out = dict(phi1=phi1, phi2=1.0 - phi1 if want("phi2") else None, fill=fill,
+                   t_laid=t_laid, volume1=v1, volume2=v2,
+                   floor=1.0 - self.cap / (self.dx * self.dy) if want("floor") else None)
+        return {k: a for k, a in out.items() if a is not None}
 
     @property
     def phi1(self):

@@ -221,9 +221,9 @@ class CylindricalDeposit(Deposit):
     def z(self):
         return self.y
 
-    def fields(self):
+    def fields(self, names=None):
         """``phi1, phi2, fill, t_laid, volume1, volume2, floor``, (nz, nr) arrays, true volumes."""
-        out = super().fields()
+        out = super().fields(names)
         out["volume1"] = out["volume1"] * self.area[None, :]
         out["volume2"] = out["volume2"] * self.area[None, :]
         return out

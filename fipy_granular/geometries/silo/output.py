@@ -136,7 +136,7 @@ def deposit_arrays(silo, precision="float64", fields=None):
     checkpoint keeps the exact state either way.
     """
     dtypes = frame_dtypes(precision, fields)
-    all_fields = silo.deposit.fields()
+    all_fields = silo.deposit.fields(tuple(dtypes))
     return {name: np.ascontiguousarray(all_fields[name], dtype=dtype)
             for name, dtype in dtypes.items()}
 
