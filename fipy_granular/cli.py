@@ -350,14 +350,36 @@ def _steady_summary(prof, mix, args):
 
 
 def main(argv=None):
-    """Entry point; returns the exit status."""
+    """Entry point; returns the exit status (an interrupted command run from the shell, with
+    ``argv`` None, exits at once instead: :func:`_exit_interrupted`)."""
+    from_shell = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     hook = sys.unraisablehook
     sys.unraisablehook = _unraisable
     try:
-        return _main(argv)
+        status = _main(argv)
     finally:
         sys.unraisablehook = hook
+    if status == 130 and from_shell:
+        _exit_interrupted(status)
+    return status
+
+
+def _exit_interrupted(status):
+    """Exit an interrupted command now: its checkpoint is written and synced, its one line
+    printed; what is left is the interpreter's teardown (numba's and llvmlite's, about 0.3 s,
+    a second on a loaded machine), which a stop asked to end within a second does not wait
+    for.  The output streams are flushed first.  Not where Dask is loaded (a sweep: its
+    clusters close at exit), and never for a caller of :func:`main` with ``argv`` (tests,
+    scripts)."""
+    if "distributed" in sys.modules or "dask" in sys.modules:
+        return
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(status)
 
 
 def _unraisable(info):

@@ -138,3 +138,25 @@ def test_a_signal_during_an_xdmf_frame_abandons_it_and_the_resume_is_the_whole_r
     for key in sa:
         assert np.array_equal(sa[key], sb[key]), key
     assert ma["frames"] == mb["frames"] and mb["complete"]
+
+
+def test_an_interrupted_command_exits_at_once_only_from_the_shell(monkeypatch, tmp_path):
+    """``main(argv)`` (a test, a script) returns 130 and never calls ``os._exit``; from the
+    shell (``argv`` None) an interrupted command exits at once with 130 (the interpreter's
+    teardown skipped), unless Dask is loaded."""
+    import sys
+    from fipy_granular import cli
+    exits = []
+    monkeypatch.setattr(cli.os, "_exit", lambda status: exits.append(status))
+    monkeypatch.setattr(cli, "_main", lambda argv: 130)
+    assert cli.main(["run"]) == 130 and exits == []
+    monkeypatch.setattr(sys, "argv", ["fipy-granular", "run"])
+    monkeypatch.delitem(sys.modules, "dask", raising=False)
+    monkeypatch.delitem(sys.modules, "distributed", raising=False)
+    cli.main()
+    assert exits == [130]
+    monkeypatch.setitem(sys.modules, "dask", object())
+    cli.main()
+    assert exits == [130]  # a sweep's Dask closes its clusters at exit: not skipped
+    monkeypatch.setattr(cli, "_main", lambda argv: 0)
+    assert cli.main() == 0 and exits == [130]
