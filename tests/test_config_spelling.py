@@ -23,3 +23,19 @@ def test_shown_spells_booleans_the_toml_way_and_quotes_the_rest():
     assert shown(True) == "true" and shown([1, False]) == "[1, false]"
     assert shown("a") == "'a'" and shown(2.5) == "2.5" and shown([1, 2]) == "[1, 2]"
     assert len(shown("x" * 10**6)) < 200  # still one short line
+
+
+def test_a_resume_with_another_config_names_what_differs(tmp_path):
+    """``run CONFIG --resume DIR`` with a config other than DIR's: the keys that differ and
+    both values, not only 'a different config' (a stranger's probe)."""
+    from fipy_granular.errors import CheckpointError
+    from fipy_granular.run.job import run_job
+    raw = {"silo": {"length": 20.0}, "run": {"rise": 2.0, "frames": 2, "pictures": False,
+                                             "vtk": False}}
+    run_job(resolve(raw), output=tmp_path / "out", quiet=True)
+    other = resolve({**raw, "silo": {"length": 22.0}})
+    with pytest.raises(CheckpointError) as exc:
+        run_job(other, output=tmp_path / "out", resume=True, quiet=True)
+    text = str(exc.value)
+    assert "silo.length = 20.0 in the run, 22.0 given" in text
+    assert "silo.nx = 40 in the run, 44 given" in text and "more" in text

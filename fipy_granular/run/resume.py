@@ -76,6 +76,30 @@ def check_meta(meta, times, where):
         raise bad("complete: not true or false")
 
 
+def _differences(there, here, prefix=""):
+    """The keys (dotted, in sorted order) where two resolved configs differ, with both
+    values: ``["silo.length = 20.0 in the run, 22.0 given", ...]``."""
+    from ..config.base import name, shown
+    out = []
+    for key in sorted(set(there) | set(here), key=str):
+        a, b = there.get(key, "<none>"), here.get(key, "<none>")
+        if a == b and type(a) is type(b):
+            continue
+        dotted = f"{prefix}{name(key)}"
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _differences(a, b, dotted + ".")
+        else:
+            out.append(f"{dotted} = {shown(a)} in the run, {shown(b)} given")
+    return out
+
+
+def _difference_text(there, here, most=3):
+    """The first ``most`` differences of :func:`_differences`, and how many more."""
+    found = _differences(there, here)
+    more = f"; {len(found) - most} more" if len(found) > most else ""
+    return "; ".join(found[:most]) + more if found else "compare with its config.toml"
+
+
 def resume_state(cfg, out):
     """The config, checkpoint state and meta of an existing run directory, all checked."""
     cfg_path, ckpt = out / "config.toml", out / "checkpoint.npz"
@@ -89,8 +113,8 @@ def resume_state(cfg, out):
     stored = load(cfg_path)
     if cfg is not None and config_hash(cfg) != config_hash(stored):
         raise CheckpointError(f"resume = {str(out)!r}: the checkpoint was made by a different "
-                              "config (compare with its config.toml); run without --resume or "
-                              "with that config")
+                              f"config ({_difference_text(stored, cfg)}); run without "
+                              "--resume or with that config")
     geo = geometry_of(stored)
     spec = geo.state_spec(stored)
     state, meta = load_checkpoint(ckpt, spec=spec, max_bytes=checkpoint_bytes(spec))
