@@ -301,6 +301,9 @@ def _cmd_steady(args):
     args.feed_fraction = fraction if args.feed_fraction is None else args.feed_fraction
     if args.points < 1:
         raise _BadInput(f"--points = {args.points}: must be >= 1")
+    from .config.base import LENGTH  # the configs' silo.length range (grain sizes)
+    if not LENGTH.holds(args.length):
+        raise _BadInput(f"--length = {args.length!r}: {LENGTH.text()}")
     length = args.length * mix.grain_size
     if args.points > 10**6:
         raise _BadInput(f"--points = {args.points}: at most 1000000")
@@ -350,17 +353,35 @@ def _steady_summary(prof, mix, args):
 
 
 def main(argv=None):
-    """Entry point; returns the exit status (an interrupted command run from the shell, with
-    ``argv`` None, exits at once instead: :func:`_exit_interrupted`)."""
-    from_shell = argv is None
+    """Entry point of scripts and tests (``argv`` default ``sys.argv[1:]``); returns the exit
+    status.  SIGTERM is a Ctrl-C from the start (the job's own handlers take over once its
+    model is built: a SIGTERM while the kernels load gets one line and 130, not the default
+    kill)."""
+    import signal
     argv = sys.argv[1:] if argv is None else list(argv)
     hook = sys.unraisablehook
     sys.unraisablehook = _unraisable
     try:
-        status = _main(argv)
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread
+        previous = None
+    try:
+        return _main(argv)
     finally:
         sys.unraisablehook = hook
-    if status == 130 and from_shell:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
+def shell_main():
+    """The ``fipy-granular`` command (and ``python -m fipy_granular``): :func:`main`, and an
+    interrupted command exits at once (:func:`_exit_interrupted`)."""
+    status = main()
+    if status == 130:
         _exit_interrupted(status)
     return status
 
@@ -370,8 +391,8 @@ def _exit_interrupted(status):
     printed; what is left is the interpreter's teardown (numba's and llvmlite's, about 0.3 s,
     a second on a loaded machine), which a stop asked to end within a second does not wait
     for.  The output streams are flushed first.  Not where Dask is loaded (a sweep: its
-    clusters close at exit), and never for a caller of :func:`main` with ``argv`` (tests,
-    scripts)."""
+    clusters close at exit), and only for the command itself (:func:`shell_main`), never
+    for a caller of :func:`main` (tests, scripts)."""
     if "distributed" in sys.modules or "dask" in sys.modules:
         return
     for stream in (sys.stdout, sys.stderr):
@@ -435,6 +456,12 @@ def _main(argv):
             pass
         return 1
     except OSError as exc:  # a disk or permission problem no writer wrapped
+        import errno
+        if exc.errno == errno.ENAMETOOLONG:  # a path given too long: bad input, nothing done
+            from .errors import quote
+            print(f"error: {quote(str(exc.filename or ''), 80)}: file name too long",
+                  file=sys.stderr)
+            return 2
         print(f"error: {exc.filename or ''}: {exc.strerror or exc}; the last good files are "
               "kept", file=sys.stderr)
         return 1
@@ -446,4 +473,4 @@ def _one_line(exc):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(shell_main())

@@ -76,8 +76,9 @@ def quote(value, limit=QUOTE_LIMIT):
 # ParameterError naming the parameter.
 
 def check_finite(name, value):
-    """``value`` as a finite float (not a bool), else :class:`ParameterError`."""
-    if isinstance(value, bool):
+    """``value`` as a finite float (not a bool, not a string: a config refuses ``"100"``
+    too), else :class:`ParameterError`."""
+    if isinstance(value, (bool, str, bytes)):
         raise ParameterError(f"{name} = {quote(value)}: must be a number")
     try:
         value = float(value)

@@ -25,12 +25,11 @@ SEQ = {**SEQ_FILL, "discharge": {"outlet_width": 6.0}}
 
 
 class _StopAfter(job.Controller):
-    """The job's controller, stopped (as by a signal) as frame 3 begins: 3 frames are written
-    (a frame whose handlers a stop interrupts is left, and written again on resume)."""
+    """The job's controller, stopped (as by a signal) once 3 frames are written."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self.add_frame_handler(lambda m, k: self.request_stop("test") if k == 3 else None)
+        self.add_frame_handler(lambda m, k: self.request_stop("test") if k == 2 else None)
 
 
 @pytest.fixture(scope="module")

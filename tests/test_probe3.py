@@ -70,7 +70,10 @@ def test_api_refuses_a_deposit_beyond_memory_as_the_config_does(make, start):
     assert float(MEMORY.search(msg).group(1)) == pytest.approx(need / 1e9, rel=2e-3)
 
 
-def test_silo_config_and_api_give_the_same_refusal():
+def test_silo_config_and_api_give_the_same_refusal(monkeypatch):
+    # the machine's memory fixed: it moves between two reads on a shared machine (24.5 and
+    # 24.7 GB were read 1 s apart, and the messages differed by it)
+    monkeypatch.setattr(cfgbase, "available_memory", lambda: 2e10)
     raw = {"silo": {"length": 1e6, "nx": 10**7, "height": 1e7, "ny": 10**7}}
     with pytest.raises(ConfigError) as config:
         resolve(raw)

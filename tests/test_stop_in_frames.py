@@ -33,25 +33,24 @@ class _Clock:
 
 
 def test_a_stop_inside_a_frame_leaves_it_uncounted_and_a_resume_writes_it_again():
-    """The stop asked for inside the second part of frame 2 (which looks between its parts):
-    run() returns "stopped" with 2 frames done, the third part never called; a controller
-    resumed with those 2 frames calls every part of frame 2 again, then frame 3."""
+    """The stop asked for inside the first part of frame 2 (which looks between its parts,
+    as the XDMF deposit does): run() returns "stopped" with 2 frames done, the other parts
+    never called; a controller resumed with those 2 frames calls every part of frame 2
+    again, then frame 3."""
     model, calls = _Clock(), []
     ctl = Controller(model, [0.0, 2.0, 4.0, 6.0])
 
-    def part(name):
-        def fn(m, k):
-            calls.append((k, name))
-            if name == "b":
-                if k == 2:
-                    ctl.request_stop("test")  # a signal during its first part
-                ctl.check_stop()  # a writer looking between its parts
-        return fn
-    for name in "abc":
-        ctl.add_frame_handler(part(name))
+    def first(m, k):
+        calls.append((k, "a"))
+        if k == 2:
+            ctl.request_stop("test")  # a signal while its arrays are built
+        ctl.check_stop()  # nothing of the frame is on disk yet: it is left
+    ctl.add_frame_handler(first)
+    for name in "bc":
+        ctl.add_frame_handler(lambda m, k, name=name: calls.append((k, name)))
     assert ctl.run() == "stopped"
     assert ctl.frames_done == 2 and model.t == 4.0
-    assert calls[-3:] == [(1, "c"), (2, "a"), (2, "b")]
+    assert calls[-2:] == [(1, "c"), (2, "a")]
     again = Controller(model, [0.0, 2.0, 4.0, 6.0], frames_done=2)
     for name in "abc":
         again.add_frame_handler(lambda m, k, name=name: calls.append((k, name)))
@@ -60,16 +59,33 @@ def test_a_stop_inside_a_frame_leaves_it_uncounted_and_a_resume_writes_it_again(
     assert model.steps == 6  # no step taken twice
 
 
-def test_a_stop_between_two_handlers_skips_the_rest_of_the_frame():
-    """A stop asked for by the first handler of frame 1: the second is not called."""
+def test_a_frame_one_handler_has_written_is_finished_before_the_stop():
+    """A stop asked for once the first handler of frame 1 has written: the later handlers
+    still write frame 1 (their own checks do not leave it), then run() stops with it
+    counted - a stopped directory lists exactly the frames its checkpoint counts."""
     model, calls = _Clock(), []
     ctl = Controller(model, [0.0, 1.0, 2.0])
     ctl.add_frame_handler(lambda m, k: (calls.append((k, 0)),
                                         ctl.request_stop(15) if k == 1 else None))
-    ctl.add_frame_handler(lambda m, k: calls.append((k, 1)))
-    assert ctl.run() == "stopped" and ctl.frames_done == 1
-    assert calls == [(0, 0), (0, 1), (1, 0)]
+
+    def second(m, k):
+        ctl.check_stop()  # a no-op: frame 1 is begun on disk
+        calls.append((k, 1))
+    ctl.add_frame_handler(second)
+    assert ctl.run() == "stopped" and ctl.frames_done == 2
+    assert calls == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    ctl.check_stop()  # no frame open: nothing to leave
+
+
+def test_a_stop_before_a_frame_leaves_all_of_it():
+    """A stop asked for between chunks that lands as frame 1 is due: no handler of it runs."""
+    model, calls = _Clock(), []
+    ctl = Controller(model, [0.0, 1.0, 2.0])
+    ctl.add_frame_handler(lambda m, k: calls.append(k))
+    ctl.add_wall_handler(lambda m: ctl.request_stop(2) if m.t >= 1.0 else None, 0.0)
+    assert ctl.run() == "stopped" and ctl.frames_done == 1 and calls == [0]
     with pytest.raises(FrameInterrupted):
+        ctl._frame_open = True
         ctl.check_stop()
 
 
@@ -141,22 +157,46 @@ def test_a_signal_during_an_xdmf_frame_abandons_it_and_the_resume_is_the_whole_r
 
 
 def test_an_interrupted_command_exits_at_once_only_from_the_shell(monkeypatch, tmp_path):
-    """``main(argv)`` (a test, a script) returns 130 and never calls ``os._exit``; from the
-    shell (``argv`` None) an interrupted command exits at once with 130 (the interpreter's
-    teardown skipped), unless Dask is loaded."""
+    """``main()`` (a test, a script, with or without argv) returns 130 and never calls
+    ``os._exit``; the command itself (``shell_main``) exits at once with 130 (the
+    interpreter's teardown skipped), unless Dask is loaded, and returns other statuses."""
     import sys
     from fipy_granular import cli
     exits = []
     monkeypatch.setattr(cli.os, "_exit", lambda status: exits.append(status))
     monkeypatch.setattr(cli, "_main", lambda argv: 130)
-    assert cli.main(["run"]) == 130 and exits == []
     monkeypatch.setattr(sys, "argv", ["fipy-granular", "run"])
+    assert cli.main(["run"]) == 130 and cli.main() == 130 and exits == []
     monkeypatch.delitem(sys.modules, "dask", raising=False)
     monkeypatch.delitem(sys.modules, "distributed", raising=False)
-    cli.main()
+    cli.shell_main()
     assert exits == [130]
     monkeypatch.setitem(sys.modules, "dask", object())
-    cli.main()
+    cli.shell_main()
     assert exits == [130]  # a sweep's Dask closes its clusters at exit: not skipped
     monkeypatch.setattr(cli, "_main", lambda argv: 0)
-    assert cli.main() == 0 and exits == [130]
+    assert cli.shell_main() == 0 and exits == [130]
+
+
+def test_sigterm_while_the_job_starts_is_a_ctrl_c(tmp_path):
+    """SIGTERM before the job's handlers are in place (the model being built, the kernels
+    loading) is turned into the command line's interrupt: one line and 130, not the default
+    kill (-15 with nothing said and a temporary left; a stranger's probe)."""
+    import signal
+    from fipy_granular import cli
+    seen = []
+
+    def main_(argv):
+        try:
+            signal.raise_signal(signal.SIGTERM)  # as a kill -TERM landing now
+        except KeyboardInterrupt:
+            seen.append("interrupt")
+            return 130
+        return 0
+    original = cli._main
+    try:
+        cli._main = main_
+        assert cli.main(["run"]) == 130 and seen == ["interrupt"]
+    finally:
+        cli._main = original
+    assert signal.getsignal(signal.SIGTERM) is not cli._terminate  # put back

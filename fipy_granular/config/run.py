@@ -10,15 +10,19 @@ from ..errors import ConfigError, ParameterError
 from ..numerics.stepping import check_reference, check_stepping
 from .base import LIMITS, check_all
 
-__all__ = ["RUN", "check_run", "run_keys", "COORDINATES"]
+__all__ = ["RUN", "check_run", "run_keys", "COORDINATES", "DEFAULT_RISE"]
 
 #: the values of ``run.coordinates``: the series' points in grain sizes (the default, the
 #: files as always) or in metres (a config with ``[units]``)
 COORDINATES = ("grains", "physical")
 
+#: the default ``run.rise`` (grain sizes); also the rise the Python API's default deposit
+#: height has room for (``fg.Silo``, ``fg.CylindricalSilo`` without ``height``)
+DEFAULT_RISE = 50.0
+
 #: the [run] keys: key -> (type, default, unit and meaning[, unit kind])
 RUN = {
-    "rise": (float, 50.0, "grain sizes: pour until the surface has risen this much over a "
+    "rise": (float, DEFAULT_RISE, "grain sizes: pour until the surface has risen this much over a "
                           f"heap resting on the wall (approximate), <= {LIMITS['rise']:g}", "length"),
     "duration": (float, None, "1/gamma: simulated time to run (overrides rise), "
                               f"<= {LIMITS['duration']:g}; a run of more than about "

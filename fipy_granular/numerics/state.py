@@ -46,8 +46,10 @@ def default_cells(span, grain_size=1.0, least=3):
 def default_rows(height, grain_size=1.0):
     """The default number of cell rows of a deposit ``height`` high: ``CELLS_PER_GRAIN`` per
     grain size, ``ceil(2 H / d)`` (the configs' ``silo.ny`` and ``cylinder.nz``, and the
-    Python API's ``ny`` and ``nz``)."""
-    return max(1, int(math.ceil(CELLS_PER_GRAIN * float(height) / float(grain_size))))
+    Python API's ``ny`` and ``nz``).  ``H / d`` is rounded to 9 digits first, as in
+    :func:`default_cells`: a height of whole grains in the mixture's units (111 d of 0.1)
+    gets the rows of the round number (222), as its config does."""
+    return max(1, int(math.ceil(round(CELLS_PER_GRAIN * float(height) / float(grain_size), 9))))
 
 
 def fill_height(initial, foot, steepest, from_wall, poured, width, margin, scale=1.0):
@@ -144,6 +146,8 @@ def start_surface(mixture, centres, from_wall, floor=None, initial="empty", heap
         b = np.asarray(floor, dtype=float)
     if b.shape != (n,) or not np.all(np.isfinite(b)):
         raise ParameterError(f"floor: must give {n} finite heights")
+    if heap_angle is not None:  # checked whatever the start, as a config's silo.heap_angle
+        heap_angle = check_angle("heap_angle", heap_angle)  # degrees, not radians
     if isinstance(initial, str):
         if initial == "empty":
             return b, b.copy(), None
@@ -151,8 +155,7 @@ def start_surface(mixture, centres, from_wall, floor=None, initial="empty", heap
             raise ParameterError(f"initial = {quote(initial)}: must be 'empty', 'heap' or an "
                                  "array")
         t11, t22, _, _ = mixture.angles
-        ang = (math.degrees(0.5 * (t11 + t22)) if heap_angle is None
-               else check_angle("heap_angle", heap_angle))  # degrees, not radians
+        ang = math.degrees(0.5 * (t11 + t22)) if heap_angle is None else heap_angle
         foot = b[int(np.argmin(from_wall))]
         return b, heap_line(b, foot, math.tan(math.radians(ang)), from_wall), ang
     h0 = np.asarray(initial, dtype=float)

@@ -26,19 +26,13 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError, quote
+from ..errors import ParameterError, check_finite, quote
 
 __all__ = ["Constant", "Square", "Sine", "Table", "as_schedule", "from_dict", "SCHEDULES"]
 
 
 def _number(name, value):
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {quote(value)}: must be a number") from None
-    if not math.isfinite(out):
-        raise ParameterError(f"{name} = {quote(value)}: must be finite")
-    return out
+    return check_finite(name, value)  # the package's one check of a number
 
 
 def _rate(name, value):

@@ -23,10 +23,11 @@ Handlers:
   of wall time have passed since their last call (checked between chunks);
 - a stop flag (:meth:`Controller.request_stop`, e.g. from a signal handler)
   ends :meth:`Controller.run` between two chunks, or during the frame being
-  written: before its next handler, or inside a handler that calls
-  :meth:`Controller.check_stop` between its parts (the large XDMF frames).  A
-  frame left so is not counted: the model stands at its time and a resumed run
-  writes it again, whole (the writers replace a frame they are given again).
+  written while none of it is on disk: before its first handler, or inside that
+  handler where it calls :meth:`Controller.check_stop` between its parts (the
+  large XDMF deposit).  A frame left so is not counted: the model stands at its
+  time and a resumed run writes it again, whole.  A frame one of whose handlers
+  has written is finished first.
   Chunks are sized by wall time (``chunk_seconds``), so a stop is honoured within
   about that long, or one part of a frame, whatever the size of the model.
 """
@@ -102,6 +103,7 @@ class Controller:
         self.frame_handlers = []
         self.wall_handlers = []  # [wall_dt, fn, last_call]
         self.stop_reason = None
+        self._frame_open = False
         self._seconds_per_step = None
         self._last_chunk = 1
 
@@ -120,10 +122,13 @@ class Controller:
         self.stop_reason = reason
 
     def check_stop(self):
-        """Raise :class:`FrameInterrupted` if a stop was asked for: a frame handler calls it
-        between the parts of a long write, and :meth:`run` returns ``"stopped"`` with the
-        frame not counted."""
-        if self.stop_reason is not None:
+        """Raise :class:`FrameInterrupted` if a stop was asked for while nothing of the
+        frame being written is on disk yet (before its first handler has returned): the
+        first handler calls it between the parts of a long write (the XDMF deposit), and
+        :meth:`run` returns ``"stopped"`` with the frame not counted.  Once a handler of
+        the frame has returned, the frame is finished and the stop taken after it, so a
+        directory left stopped lists on disk exactly the frames its checkpoint counts."""
+        if self.stop_reason is not None and self._frame_open:
             raise FrameInterrupted(self.stop_reason)
 
     def call_wall_handlers(self):
@@ -165,11 +170,15 @@ class Controller:
                     self._seconds_per_step = elapsed / taken
                 self.call_wall_handlers()
             try:
+                self._frame_open = True  # until its first handler returns
                 for fn in self.frame_handlers:
                     self.check_stop()  # the frame is written again by a resumed run
                     fn(model, self.frames_done)
+                    self._frame_open = False  # a frame begun on disk is finished
             except FrameInterrupted:
                 return "stopped"
+            finally:
+                self._frame_open = False
             self.frames_done += 1
             self.call_wall_handlers()
             if self.stop_reason is not None and self.frames_done < len(self.times):

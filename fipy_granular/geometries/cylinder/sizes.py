@@ -8,16 +8,15 @@ import math
 import numpy as np
 
 from ...config.base import check_memory, column_sizes
+from ...config.run import DEFAULT_RISE
 from ...numerics.state import fill_height, heap_line
 
-__all__ = ["default_height", "check_section_memory", "DEFAULT_RISE"]
+__all__ = ["default_height", "check_section_memory"]
 
-#: the rise (grain sizes) a default section has room for: the configs' ``run.rise``
-DEFAULT_RISE = 50.0
 
 
 def default_height(mixture, radius, spout_radius, r, area, floor, initial, rise=None):
-    """The section height a fill rising ``rise`` (default :data:`DEFAULT_RISE` d) over
+    """The section height a fill rising ``rise`` (default :data:`~fipy_granular.config.run.DEFAULT_RISE` d) over
     its cone needs, as a config's plan (``geometries/cylinder/schema.py``) computes it:
     the cone at the mean repose angle from the wall's foot filled over the rings of
     ``area``, plus ``rise`` over the annulus, the steepest angle's cone, and 5 d; rounded

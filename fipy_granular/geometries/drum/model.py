@@ -52,7 +52,7 @@ from .checkpoint import DrumCheckpoint
 from .kernels import arc_inside, drum_advance
 from .kernels_fast import drum_advance_fast
 from .kernels_flow import drum_advance_flow
-from .sizes import CELLS, FILL, INITIAL, OMEGA, RADIUS, ROTATIONS, bed_sizes
+from .sizes import CELLS, FILL, INITIAL, OMEGA, RADIUS, ROTATIONS, bed_sizes, default_surface_cells
 
 __all__ = ["Drum", "chord_offset", "check_thin_flow", "check_thick_flow", "check_flow_depth",
            "THIN_FLOW", "THICK_FLOW"]
@@ -122,8 +122,8 @@ class Drum(DrumCheckpoint):
                              stop_angle).for_mixture(mixture)
         check_flow_depth(self.omega, self.radius, mixture.v, self.flow)
         OMEGA.check("omega", omega, mixture)  # the config's (0, 1] gamma (the thick law's bound)
-        self.n = (check_count("n", 2 * int(math.ceil(self.radius)), 8) if n is None
-                  else CELLS.check("n", n))
+        self.n = (check_count("n", default_surface_cells(self.radius, mixture.grain_size), 8)
+                  if n is None else CELLS.check("n", n))
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
         self.stepping, self.fast_cfl, self.fast_uphill = check_stepping(stepping, fast_cfl,
                                                                         fast_uphill)

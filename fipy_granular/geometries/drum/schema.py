@@ -17,7 +17,8 @@ from ...config.run import check_run, run_keys
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.stepping import DRUM_FAST_UPHILL, estimate_dt_drum, estimate_dt_drum_flow
 from ...physics.flow import FlowLaw
-from .sizes import CELLS, FILL, INITIAL, OMEGA, OMEGA_UNITS, RADIUS, ROTATIONS, bed_sizes
+from .sizes import (CELLS, FILL, INITIAL, OMEGA, OMEGA_UNITS, RADIUS, ROTATIONS, bed_sizes,
+                    default_surface_cells)
 
 __all__ = ["SCHEMA", "OPTIONAL", "STEPPING", "resolve", "estimate", "build", "duration",
            "sizes"]
@@ -74,7 +75,7 @@ def _flow_law(cfg, length=1.0, gamma=1.0, v=1.0):
 def sizes(cfg):
     """Surface cells, the polar bed grid and the bytes of a drum config's arrays, frames, checkpoints."""
     d, r = cfg["drum"], cfg["run"]
-    n = d["n"] if d["n"] is not None else 2 * int(math.ceil(d["radius"]))
+    n = d["n"] if d["n"] is not None else default_surface_cells(d["radius"])
     n_rho = max(n // 2, 1)
     n_phi = int(math.ceil(2 * math.pi * d["radius"] / (2 * d["radius"] / n)))
     return bed_sizes(n, n_rho, n_phi, len(cell_state_names(cfg)), r["frames"], r["vtk"])

@@ -4,9 +4,11 @@ ones in :mod:`fipy_granular.config.base`), and the bytes of its arrays, frames a
 checkpoints (one count for its config's estimate, :func:`.schema.sizes`, and its model's
 memory check)."""
 
+import math
+
 from ...config.base import Range
 
-__all__ = ["bed_sizes", "RADIUS", "FILL", "OMEGA", "CELLS", "ROTATIONS", "OMEGA_UNITS",
+__all__ = ["bed_sizes", "default_surface_cells", "RADIUS", "FILL", "OMEGA", "CELLS", "ROTATIONS", "OMEGA_UNITS",
            "INITIAL"]
 
 #: the radius R of the disk, grain sizes (the model's: lengths of the mixture)
@@ -23,6 +25,13 @@ INITIAL = Range(0, 1)
 CELLS = Range(8, 10**6, count=True)
 #: the turns of a run
 ROTATIONS = Range(0, 1e5, low_open=True)
+
+
+def default_surface_cells(radius, grain_size=1.0):
+    """The default surface cells of a drum of ``radius``: 2 per grain size of the radius,
+    ``2 ceil(R / d)`` (``R / d`` rounded to 9 digits first), the one rule of the config
+    (grain units) and of ``fg.Drum(..., n=None)`` (the mixture's units)."""
+    return 2 * int(math.ceil(round(float(radius) / float(grain_size), 9)))
 
 
 def bed_sizes(n, n_rho, n_phi, states=0, frames=0, vtk=False):

@@ -5,19 +5,17 @@ import math
 import numpy as np
 
 from ...config.base import check_memory, column_sizes
+from ...config.run import DEFAULT_RISE
 from ...errors import ParameterError, check_finite, check_positive
 from ...numerics.state import area_to_heap, fill_height, heap_line
 
-__all__ = ["fill_duration", "default_height", "check_deposit_memory", "DEFAULT_RISE"]
+__all__ = ["fill_duration", "default_height", "check_deposit_memory"]
 
-#: the rise a ``fg.Silo`` built without ``height`` has room for, in grain sizes: the
-#: configs' default ``run.rise`` (:data:`fipy_granular.config.run.RUN`)
-DEFAULT_RISE = 50.0
 
 
 def default_height(mixture, length, x, floor, initial, schedule, rise=None):
     """The deposit height of ``fg.Silo(..., height=None)``: what a fill rising ``rise``
-    (default :data:`DEFAULT_RISE` grain sizes, the configs' ``run.rise``) over its heap
+    (default :data:`~fipy_granular.config.run.DEFAULT_RISE` grain sizes, the configs' ``run.rise``) over its heap
     needs, by the configs' rule (:func:`~fipy_granular.numerics.state.fill_height`: the
     steepest repose angle's heap from the wall, the poured area over the width, a margin
     of 5 d or the peak feed's rolling layer ``J / v``), rounded up to a whole grain size.
@@ -92,7 +90,8 @@ def check_deposit_memory(silo, given):
     (:func:`~fipy_granular.config.base.check_memory`, the configs' check), naming the
     argument that sets the finer direction: ``nx`` or ``ny`` where given (``given``: the
     constructor's arguments), else ``height`` or ``length``, which set their defaults."""
-    finer_x = silo.nx / silo.length > silo.ny / silo.height
+    per_x, per_y = silo.nx / silo.length, silo.ny / silo.height
+    finer_x = per_x > per_y or (per_x == per_y and silo.nx >= silo.ny)  # a tie: the larger
     order = ("nx", "length") if finer_x else ("ny", "height", "length")
     name = next(k for k in order if given[k] is not None)
     check_memory(column_sizes(silo.nx, silo.ny, 0, False)["memory_bytes"], name, given[name],

@@ -320,6 +320,8 @@ def _check_memory(cfg, ny, ny_key, lower=False):
     height = s["height"] if s["height"] is not None else ny / 2.0
     # the finer direction (cells per grain size) is the one that is too large
     key = "silo.nx" if nx / s["length"] > ny / max(height, 1e-300) else ny_key
+    if key == "silo.nx" and nx == default_cells(s["length"]):
+        key = "silo.length"  # the default grid of the width (whether or not nx was written)
     section, field = key.split(".")
     # a size that is the default grid's (2 cells per grain size) says how to coarsen it
     hint = "" if key in ("silo.nx", "silo.ny") else (
