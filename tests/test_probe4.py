@@ -1,0 +1,102 @@
+"""What a stranger's probe and a review found on 2026-12-17 (issue 18), each reproduced.
+
+Small sizes only: constructors, resolvers and one-line command-line refusals.
+"""
+
+import pytest
+
+import fipy_granular as fg
+import fipy_granular.config.base as cfgbase
+from fipy_granular.cli import main
+from fipy_granular.config.api import resolve
+from fipy_granular.errors import ConfigError, ParameterError
+
+
+def _in_units(gamma):
+    """The stratification preset with the grain size d = v / gamma changed."""
+    base = fg.presets.stratification()
+    return base.with_params(gamma=gamma * base.gamma)
+
+
+@pytest.mark.parametrize("gamma", [2.0, 10.0, 1250.0])
+def test_api_defaults_equal_the_configs_in_any_units(gamma):
+    """fg.Silo and fg.CylindricalSilo without height / ny / nz in units where d != 1 get the
+    rows their config gets (the height / d, 111.00000000000001, gave one row more)."""
+    mix = _in_units(gamma)
+    d = mix.grain_size
+    for length in (10.0, 37.0, 55.5):
+        cfg = resolve({"silo": {"length": length}})["silo"]
+        silo = fg.Silo(mix, length * d, feed=(0.5 * mix.v * d, 0.5 * mix.v * d))
+        assert (silo.nx, silo.ny) == (cfg["nx"], cfg["ny"]), (gamma, length)
+        assert silo.height == pytest.approx(cfg["height"] * d, rel=1e-12)
+    c = resolve({"cylinder": {"radius": 23.0}})["cylinder"]
+    cyl = fg.CylindricalSilo(mix, 23.0 * d, spout_radius=2.0 * d)
+    assert (cyl.nr, cyl.nz) == (c["nr"], c["nz"])
+
+
+@pytest.mark.parametrize("gamma", [2.0, 10.0])
+def test_the_drums_default_cells_are_two_per_grain_of_its_radius_in_any_units(gamma):
+    """fg.Drum without n: 2 ceil(R / d), as its config's estimate assumes (it took the
+    radius in the mixture's units: 6 cells, refused, for a 30 d drum of d = 0.1)."""
+    mix = _in_units(gamma)
+    d = mix.grain_size
+    drum = fg.Drum(mix, 30.0 * d, fill=0.5, omega=0.002 * mix.gamma)
+    assert drum.n == 60
+
+
+def test_a_drum_config_in_other_units_runs_its_default_grid(tmp_path):
+    cfg = tmp_path / "drum.toml"
+    cfg.write_text("[mixture]\npreset = \"stratification\"\ngamma = 10.0\n[drum]\n"
+                   "radius = 15.0\n[run]\nrotations = 0.01\nframes = 1\nvtk = false\n"
+                   "pictures = false\n")
+    assert main(["run", str(cfg), "-o", str(tmp_path / "out"), "--quiet"]) == 0
+
+
+@pytest.mark.parametrize("kwargs, text", [
+    (dict(length="100"), "length = '100': must be a number"),
+    (dict(length=100.0, height="50"), "height = '50': must be a number"),
+    (dict(length=100.0, feed=("0.5", 0.5)), "feed J1 = '0.5': must be a number"),
+    (dict(length=100.0, feed=(True, 0.5)), "feed J1 = True: must be a number"),
+    (dict(length=100.0, heap_angle=0.5), "heap_angle = 0.5: angles are in degrees"),
+    (dict(length=100.0, heap_angle=95.0), "heap_angle = 95.0: angles are in degrees"),
+])
+def test_the_api_refuses_what_a_config_refuses(kwargs, text):
+    """Numbers as strings, booleans as feeds and a radian-looking heap angle with the
+    default empty start: a config refuses each; the API accepted them."""
+    with pytest.raises(ParameterError) as exc:
+        fg.Silo(fg.presets.stratification(), **kwargs)
+    assert str(exc.value).startswith(text)
+    with pytest.raises(ConfigError):
+        resolve({"silo": {"heap_angle": kwargs["heap_angle"]}} if "heap_angle" in kwargs
+                else {"silo": {"length": "100"}})
+
+
+def test_a_memory_refusal_at_the_default_grid_names_the_width(monkeypatch):
+    """A width whose default nx (2 per grain) is the finer direction: the refusal names
+    silo.length, which the config gave, and says how to coarsen (it named silo.nx)."""
+    monkeypatch.setattr(cfgbase, "available_memory", lambda: 2e8)
+    with pytest.raises(ConfigError) as exc:
+        resolve({"silo": {"length": 3000.5}})
+    text = str(exc.value)
+    assert text.startswith("silo.length = 3000.5: 6001 x ") and "set silo.nx and silo.ny" in text
+    with pytest.raises(ParameterError, match=r"^length = 1000000\.0: 2000000 x 120 deposit"):
+        fg.Silo(fg.presets.stratification(), 1e6, height=60.0, ny=120)
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "--output", "b" * 300],
+    ["info", "b" * 300],
+    ["discharge", "a" * 300, "-o", "x", "--dry-run"],
+])
+def test_a_path_too_long_is_bad_input_in_one_cut_line(argv, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and err.endswith("file name too long")
+    assert len(err) < 200 and "\n" not in err
+
+
+@pytest.mark.parametrize("length", ["1e-6", "1e300"])
+def test_steady_has_the_configs_length_range(length, capsys):
+    assert main(["steady", "--preset", "case-b", "--length", length]) == 2
+    assert "must lie in [1, 1e+06] grain sizes" in capsys.readouterr().err
