@@ -29,7 +29,9 @@ first, 72.4 s against 81.2 s (stepping 44.9 s against 52.6 s); 251 MB (README, "
 laboratory cell, issue 18").  The CPU time of the job is printed too: on a
 shared machine it is the figure the others' load inflates least.  (A parallel settling of
 the columns on 2 threads was measured 30 times slower than one thread's loop under load and
-taken out: README, "One core".)
+taken out: README, "One core".)  2026-12-17, load average about 1: 65.6 s (stepping 45.4 s,
+frames 13.4 s in the split), 258.8 MB; 75.0 s the same morning before gzip level 1 and the
+frames' fewer arrays.
 """
 
 import argparse
