@@ -100,3 +100,20 @@ def test_a_path_too_long_is_bad_input_in_one_cut_line(argv, capsys, tmp_path, mo
 def test_steady_has_the_configs_length_range(length, capsys):
     assert main(["steady", "--preset", "case-b", "--length", length]) == 2
     assert "must lie in [1, 1e+06] grain sizes" in capsys.readouterr().err
+
+
+def test_a_discharge_dry_run_refuses_other_units_as_the_discharge_does(tmp_path, capsys):
+    """A discharge config whose [units] grain size is not its fill's: the dry run refused
+    nothing (exit 0, an estimate) where the run refuses it (exit 2); both refuse it now."""
+    fill = tmp_path / "fill"
+    (tmp_path / "fill.toml").write_text(
+        '[units]\ngrain_size = "0.8 mm"\n[silo]\nlength = 20.0\n[run]\nrise = 2.0\n'
+        "frames = 1\npictures = false\nvtk = false\n")
+    assert main(["run", str(tmp_path / "fill.toml"), "-o", str(fill), "--quiet"]) == 0
+    cfg = tmp_path / "dis.toml"
+    cfg.write_text(f'[units]\ngrain_size = "1 mm"\n[discharge]\nfill = "{fill}"\n')
+    capsys.readouterr()
+    for argv in (["run", str(cfg), "--dry-run"], ["run", str(cfg), "-o", str(tmp_path / "o")]):
+        assert main(argv) == 2
+        assert "the fill's grain size is 0.8 mm" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

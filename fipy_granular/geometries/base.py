@@ -126,6 +126,10 @@ class Geometry:
         starts (and when it is resumed without them): none."""
         return []
 
+    def check_inputs(self, cfg):
+        """Checks of a resolved config that need more than its own sections (a discharge's
+        fill): run by the dry run, as the run runs them (none by default)."""
+
     def frame_times(self, cfg, until):
         """The run's frame times, ending at ``until`` (model units): ``run.frames`` equal
         parts (:func:`~fipy_granular.run.controller.frame_times`)."""

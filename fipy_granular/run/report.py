@@ -31,6 +31,7 @@ def dry_run(cfg=None, measure=True):
     """
     cfg = resolve(cfg)
     geo = geometry_of(cfg)
+    geo.check_inputs(cfg)  # refused as the run refuses it
     est = geo.estimate(cfg)
     r = cfg["run"]
     lines = [geo.dry_run_head(cfg, est),

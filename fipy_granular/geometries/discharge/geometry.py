@@ -94,6 +94,10 @@ class DischargeGeometry(Geometry):
                               f"grain size is {b * 1e3:.6g} mm (its [units]); a discharge "
                               "takes its fill's grains: give the fill's grain size")
 
+    def check_inputs(self, cfg):
+        """What a dry run refuses as the run does (:meth:`check_units`)."""
+        self.check_units(cfg)
+
     def check_output(self, cfg, out):
         """A discharge never writes into its fill's directory (nor replaces it); its
         ``[units]`` are its fill's (:meth:`check_units`)."""
