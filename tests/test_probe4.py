@@ -117,3 +117,30 @@ def test_a_discharge_dry_run_refuses_other_units_as_the_discharge_does(tmp_path,
         assert main(argv) == 2
         assert "the fill's grain size is 0.8 mm" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("raw, start", [
+    ({"cylinder": {"radius": 1e4}}, "cylinder.radius = 10000.0: 20000 x "),
+    ({"cylinder": {"radius": 20.0, "height": 1e7}}, "cylinder.height = 10000000.0: 40 x "),
+    ({"cylinder": {"radius": 20.0, "height": 90.0, "nz": 10**7}}, "cylinder.nz = 10000000: "),
+])
+def test_a_cylinder_too_large_for_the_memory_names_a_key_the_config_gave(raw, start):
+    """The rows were blamed as cylinder.nz = 27716 for a config that set only the radius."""
+    with pytest.raises(ConfigError) as exc:
+        resolve(raw)
+    assert str(exc.value).startswith(start) and "of memory" in str(exc.value)
+
+
+@pytest.mark.parametrize("raw, start", [
+    ({"silo": {"length": 30.0, "height": 5.0}, "run": {"duration": 100.0}}, "silo.height"),
+    ({"cylinder": {"radius": 50.0, "height": 5.0}, "run": {"duration": 1000.0}},
+     "cylinder.height"),
+])
+def test_a_height_too_low_for_a_duration_names_the_duration(raw, start):
+    """A config that gave run.duration was told to 'lower run.rise'."""
+    with pytest.raises(ConfigError) as exc:
+        resolve(raw)
+    assert str(exc.value).startswith(start) and str(exc.value).endswith("lower run.duration")
+    raw["run"] = {}
+    with pytest.raises(ConfigError, match="lower run.rise$"):
+        resolve(raw)

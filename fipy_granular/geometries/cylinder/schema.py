@@ -104,6 +104,7 @@ def resolve(cfg, base_dir=None):
     c, f, r = cfg["cylinder"], cfg["feed"], cfg["run"]
     lim = LIMITS
     radius_ok = LENGTH.holds(c["radius"])
+    given = {k: c[k] is not None for k in ("nr", "nz", "height")}  # named in refusals
     if c["nr"] is None:  # the default follows the radius: 2 rings per grain size
         c["nr"] = default_cells(c["radius"]) if radius_ok else 3
     # the ranges the model's constructor checks too (config/base.py: Range); None: a
@@ -142,11 +143,14 @@ def resolve(cfg, base_dir=None):
         c["height"] = float(math.ceil(p["need"]))
     elif c["height"] < p["need"]:
         raise ConfigError(f"cylinder.height = {quote(c['height'])}: the fill needs about "
-                          f"{math.ceil(p['need'])} grain sizes; raise it or lower run.rise")
+                          f"{math.ceil(p['need'])} grain sizes; raise it or lower "
+                          f"{'run.duration' if r['duration'] is not None else 'run.rise'}")
     if c["nz"] is None:
         c["nz"] = default_rows(c["height"])
     est = estimate(cfg)
-    key = "cylinder.nr" if c["nr"] > c["nz"] else "cylinder.nz"
+    # the key the user gave that sets the larger direction; the radius sets the defaults
+    key = next(f"cylinder.{k}" for k in (("nr",) if c["nr"] > c["nz"] else ("nz", "height"))
+               + ("radius",) if k == "radius" or given[k])
     check_memory(est["memory_bytes"], key, c[key[9:]], f"{c['nr']} x {c['nz']} deposit cells",
                  error=ConfigError)
     if est["steps"] > lim["steps"]:

@@ -402,7 +402,8 @@ def resolve(cfg, base_dir=None):
     elif s["height"] < p["need"]:
         raise ConfigError(f"silo.height = {quote(s['height'])}: the fill needs about "
                           f"{math.ceil(p['need'])} grain sizes (poured {p['poured']:.4g} "
-                          f"over L = {s['length']:g} plus the slope); raise it or lower run.rise")
+                          f"over L = {s['length']:g} plus the slope); raise it or lower "
+                          f"{'run.duration' if r['duration'] is not None else 'run.rise'}")
     if s["ny"] is None:
         ny = default_rows(s["height"])
         if ny > lim["cells_1d"]:
