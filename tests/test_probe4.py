@@ -144,3 +144,24 @@ def test_a_height_too_low_for_a_duration_names_the_duration(raw, start):
     raw["run"] = {}
     with pytest.raises(ConfigError, match="lower run.rise$"):
         resolve(raw)
+
+
+def test_a_cylinder_with_a_large_feed_has_room_for_its_rolling_layer(tmp_path, capsys):
+    """Q1 = Q2 = 3000 v d^2 in a 20 d silo: the default height keeps room for the rolling
+    layer at the spout, (Q1 + Q2) / (2 pi r_s v) = 477 d (the run stopped on 'the deposit
+    reached the top of the silo (height = 36)', a height the user never gave); the API's
+    default is the config's; the run ends with a note that the grains still roll."""
+    import math
+    raw = {"cylinder": {"radius": 20.0}, "feed": {"Q1": 3e3, "Q2": 3e3},
+           "run": {"rise": 5.0, "frames": 2, "pictures": False, "vtk": False}}
+    from fipy_granular.geometries.cylinder.sizes import margin
+    c = resolve(raw)["cylinder"]
+    assert c["height"] >= 6e3 / (2 * math.pi * 2.0)
+    cyl = fg.CylindricalSilo(fg.presets.stratification(), 20.0, feed=(3e3, 3e3))
+    at_default_rise = resolve({**raw, "run": {}})["cylinder"]  # the API's: run.rise = 50 d
+    assert (cyl.height, cyl.nz) == (at_default_rise["height"], at_default_rise["nz"])
+    # the default feed, pi r_s v d each, makes a layer of 1 d: the margin stays 5 d
+    assert margin(2 * math.pi * 2.0, 2.0) == 5.0
+    from fipy_granular.run.job import run_job
+    result = run_job(resolve(raw), output=tmp_path / "out", quiet=True)
+    assert any("still roll at the end" in n for n in result["notes"])

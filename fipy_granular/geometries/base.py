@@ -16,7 +16,13 @@ import numpy as np
 
 from ..analysis import clean
 
-__all__ = ["Geometry", "in_units", "fmt", "num", "coordinate_scale"]
+__all__ = ["Geometry", "in_units", "fmt", "num", "coordinate_scale", "RISE_SHORT"]
+
+#: a fill whose mean surface rose less than this fraction of ``run.rise`` (the 2-D silo), or
+#: which ends with more than this fraction of what it poured still rolling (the cylinder),
+#: gets a note (``result_notes``); the rise is approximate (README), within 10-20% in the
+#: thin-flow range, so half is far below what was asked
+RISE_SHORT = 0.5
 
 
 class Geometry:

@@ -1,9 +1,11 @@
 """The cylindrical silo filled from a central spout as a geometry of configured runs."""
 
+import math
+
 from ...config.flow import cell_state_names
 from ...numerics.state import column_state_spec
-from ..base import (Geometry, coordinate_scale, flow_lines, fmt, in_units, mass_balance_line,
-                    num)
+from ..base import (RISE_SHORT, Geometry, coordinate_scale, flow_lines, fmt, in_units,
+                    mass_balance_line, num)
 from . import schema
 
 __all__ = ["GEOMETRY", "CylinderGeometry"]
@@ -95,13 +97,30 @@ class CylinderGeometry(Geometry):
 
     def metric_lines(self, m):
         rise, seg = m["rise_rate"], m["radial_segregation"]
+        measured = ("not measured (too few frames)" if rise["measured"] is None
+                    else f"{fmt(rise['measured'])} d per 1/gamma")
         return [
             mass_balance_line(m),
-            f"  rise rate: {fmt(rise['measured'])} d per 1/gamma (expected "
-            f"{fmt(rise['expected'])})",
+            f"  rise rate: {measured} (expected {fmt(rise['expected'])} d per 1/gamma)",
             f"  radial segregation at z = {fmt(seg['z'])} d: phi1 {fmt(seg['phi1_axis'])} "
             f"(axis side), {fmt(seg['phi1_wall'])} (wall side), front at r = "
             f"{fmt(seg['front_radius'])} d"]
+
+    def result_notes(self, cfg, model, result, start):
+        """A fill asked to rise ``run.rise`` that ends with more than half of what it
+        poured still rolling (a feed far past the thin flows: the rolling layer at the spout
+        is ``(Q1 + Q2) / (2 pi r_s v)``): noted, as the 2-D silo's short rise is."""
+        if cfg["run"]["duration"] is not None:
+            return []
+        mb = result["mass_balance"].values()
+        rolling, poured = sum(sp["rolling"] for sp in mb), sum(sp["poured"] for sp in mb)
+        if not rolling > RISE_SHORT * poured:
+            return []
+        c, f = cfg["cylinder"], cfg["feed"]
+        layer = (f["Q1"] + f["Q2"]) / (2 * math.pi * c["spout_radius"])
+        return [f"run.rise = {cfg['run']['rise']:g} d: {100 * rolling / poured:.3g}% of the "
+                f"poured grains still roll at the end; the feed makes a rolling layer of about "
+                f"{layer:.3g} d at the spout, far past the thin flows (README, 'Flow laws')"]
 
     def done_text(self, result):
         from .measure import LAYER_LINES

@@ -343,6 +343,17 @@ class CylindricalSilo(SurfaceOnDeposit):
         if self.spout_radius >= self.radius:
             raise ParameterError(f"spout_radius = {quote(spout_radius)}: must be smaller than "
                                  f"radius = {self.radius:g}")
+        if feed is None:
+            q = math.pi * self.spout_radius * mixture.v * d
+            feed = (q, q)
+        try:
+            Q1, Q2 = feed
+        except (TypeError, ValueError):
+            raise ParameterError(f"feed = {quote(feed)}: must be a pair (Q1, Q2)") from None
+        Q1, Q2 = (FEED3D.check(name, val, mixture)  # v d^2 of the mixture; numbers only
+                  for name, val in (("feed Q1", Q1), ("feed Q2", Q2)))
+        MIN_FEED3D.check("feed", Q1 + Q2, mixture, shown=feed, what=f"Q1 + Q2 = {Q1 + Q2:.3g} ")
+        self.feed = (Q1, Q2)
         self.nr = SLOPE_CELLS.check("nr", default_cells(self.radius, d) if nr is None else nr)
         self.dr = (self.radius - self.spout_radius) / self.nr
         self.faces, self.face_area, self.area = ck.ring_geometry(self.spout_radius, self.dr,
@@ -351,21 +362,10 @@ class CylindricalSilo(SurfaceOnDeposit):
         b, h0, self.heap_angle = start_surface(mixture, self.r, self.radius - self.r, floor,
                                                initial, heap_angle)
         self.height = HEIGHT.check("height", default_height(
-            mixture, self.radius, self.spout_radius, self.r, self.area, b, h0)
+            mixture, self.radius, self.spout_radius, self.r, self.area, b, h0, self.feed)
             if height is None else height, mixture)
         self.nz = ROWS.check("nz", default_rows(self.height, d) if nz is None else nz)
         check_section_memory(self, dict(radius=radius, nr=nr, height=height, nz=nz))
-        if feed is None:
-            q = math.pi * self.spout_radius * mixture.v * d
-            feed = (q, q)
-        try:
-            Q1, Q2 = (float(q) for q in feed)
-        except (TypeError, ValueError):
-            raise ParameterError(f"feed = {quote(feed)}: must be a pair (Q1, Q2)") from None
-        for name, val in (("feed Q1", Q1), ("feed Q2", Q2)):  # v d^2 of the mixture
-            FEED3D.check(name, val, mixture)
-        MIN_FEED3D.check("feed", Q1 + Q2, mixture, shown=feed, what=f"Q1 + Q2 = {Q1 + Q2:.3g} ")
-        self.feed = (Q1, Q2)
         self.small_angle = bool(small_angle)
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
         self.dt_max = math.inf if dt_max is None else check_positive("dt_max", dt_max)

@@ -20,6 +20,7 @@ from ...config.run import RUN, check_run
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.rings import ring_geometry
 from ...numerics.state import default_cells, default_rows, fill_height, heap_line
+from .sizes import margin
 from ...numerics.stepping import estimate_dt_rings, estimate_dt_rings_flow, nominal_cos2
 from ...physics.mixture import check_angle
 from .output import VIEW3D_CELLS, frame_bytes, view3d_bytes
@@ -199,7 +200,7 @@ def plan(cfg, base_dir=None):
     else:
         poured = float((np.maximum(cone - initial, 0.0) * area).sum()) + r["rise"] * annulus
         duration = poured / Q
-    need = fill_height(initial, floor[-1], steep, rw - rc, poured, annulus, 5)
+    need = fill_height(initial, floor[-1], steep, rw - rc, poured, annulus, margin(Q, rs))
     return dict(floor=floor, initial=initial, feed=(Q1, Q2), poured=poured, duration=duration,
                 need=need, rings=nr)
 

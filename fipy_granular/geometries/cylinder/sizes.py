@@ -7,20 +7,33 @@ import math
 
 import numpy as np
 
-from ...config.base import check_memory, column_sizes
+from ...config.base import LIMITS, check_memory, column_sizes
 from ...config.run import DEFAULT_RISE
 from ...numerics.state import fill_height, heap_line
 
-__all__ = ["default_height", "check_section_memory"]
+__all__ = ["default_height", "check_section_memory", "margin"]
 
 
 
-def default_height(mixture, radius, spout_radius, r, area, floor, initial, rise=None):
+def margin(feed_total, spout_radius, v=1.0, d=1.0):
+    """The room a section keeps over the fill's height: 5 d, or the rolling layer the feed
+    makes at the spout, ``(Q1 + Q2) / (2 pi r_s v)``, if thicker (the first steps may lay
+    it in the spout ring at once; a config with a feed of 3000 v d^2 in a 20 d silo ran
+    into the top of its own default height), at most ``LIMITS["influx"]`` d, the 2-D silo's
+    largest margin (its peak feed, at most that many ``v d``).  The configs' plan and the
+    API's default."""
+    layer = feed_total / (2.0 * math.pi * spout_radius * v)
+    return max(5.0 * d, min(layer, LIMITS["influx"] * d))
+
+
+def default_height(mixture, radius, spout_radius, r, area, floor, initial, feed,
+                   rise=None):
     """The section height a fill rising ``rise`` (default :data:`~fipy_granular.config.run.DEFAULT_RISE` d) over
     its cone needs, as a config's plan (``geometries/cylinder/schema.py``) computes it:
     the cone at the mean repose angle from the wall's foot filled over the rings of
-    ``area``, plus ``rise`` over the annulus, the steepest angle's cone, and 5 d; rounded
-    up to a whole grain size.  ``r`` the ring centres, ``floor`` and ``initial`` on them."""
+    ``area``, plus ``rise`` over the annulus, the steepest angle's cone, and a margin; rounded
+    up to a whole grain size (:func:`margin` over it).  ``r`` the ring centres, ``floor``
+    and ``initial`` on them, ``feed`` the pair ``(Q1, Q2)``."""
     d = mixture.grain_size
     rise = DEFAULT_RISE * d if rise is None else rise
     angles = mixture.angles
@@ -28,7 +41,7 @@ def default_height(mixture, radius, spout_radius, r, area, floor, initial, rise=
     annulus = math.pi * (radius - spout_radius) * (radius + spout_radius)
     poured = float((np.maximum(cone - initial, 0.0) * area).sum()) + rise * annulus
     need = fill_height(initial, floor[-1], math.tan(max(angles)), radius - r, poured,
-                       annulus, 5.0 * d)
+                       annulus, margin(sum(feed), spout_radius, mixture.v, d))
     return math.ceil(need / d) * d
 
 

@@ -4,16 +4,13 @@ import numpy as np
 
 from ...config.flow import cell_state_names
 from ...numerics.state import column_state_spec
-from ..base import Geometry, coordinate_scale, flow_lines, fmt, in_units, mass_balance_line
+from ..base import (RISE_SHORT, Geometry, coordinate_scale, flow_lines, fmt, in_units,
+                    mass_balance_line)
 from . import schema
 
 __all__ = ["GEOMETRY", "SiloGeometry"]
 
 
-#: a fill whose mean surface rose less than this fraction of ``run.rise`` gets a note
-#: (:meth:`SiloGeometry.result_notes`); the rise is approximate (README), within 10-20% in
-#: the thin-flow range, so half is far below what was asked
-RISE_SHORT = 0.5
 #: grain sizes of shortfall that pass without a note: the heap the rise is measured over is
 #: the mean repose angle's line, a grain or two off the real heap's (at rise 0.5 d the
 #: default fill ends 0.09 d over it)
