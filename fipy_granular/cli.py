@@ -134,7 +134,8 @@ def _cmd_run(args):
                   file=sys.stderr)
         elif (Path(output) / "config.toml").is_file():
             print(f"interrupted before the first checkpoint: {output} holds the run's "
-                  "config.toml only; start it again with --overwrite", file=sys.stderr)
+                  f"config.toml only; `fipy-granular run --resume {output}` starts it from "
+                  "there", file=sys.stderr)
         else:
             print("interrupted before the run started; nothing was written", file=sys.stderr)
         return 130
@@ -182,8 +183,15 @@ def _cmd_geometry(args, command):
               f"with `{again}`", file=sys.stderr)
         return 130
     except KeyboardInterrupt:
-        print(f"interrupted: continue with `{again}`" if (out / "checkpoint.npz").is_file()
-              else "interrupted before the run started; nothing was written", file=sys.stderr)
+        if (out / "checkpoint.npz").is_file():
+            print(f"interrupted: continue with `{again}`", file=sys.stderr)
+        elif (out / "config.toml").is_file():
+            print(f"interrupted before the first checkpoint: {out} holds its config.toml "
+                  f"only; `{again}` starts it from there", file=sys.stderr)
+        elif out.is_dir() and not any(out.iterdir()):
+            print(f"interrupted before the run started; {out} is left empty", file=sys.stderr)
+        else:
+            print("interrupted before the run started; nothing was written", file=sys.stderr)
         return 130
     if not args.quiet:
         mb = result["mass_balance"]

@@ -772,7 +772,11 @@ def test_a_file_or_a_missing_resume_is_refused(tmp_path):
         with OutputDirectory(tmp_path / "nope", "resume"):
             pass
     assert not (tmp_path / "nope").exists()
-    (tmp_path / "bare").mkdir()
+    (tmp_path / "bare").mkdir()  # empty: a run stopped before it wrote anything
+    with pytest.raises(OutputError, match="is empty .*nothing to resume: run without --resume"):
+        with OutputDirectory(tmp_path / "bare", "resume"):
+            pass
+    (tmp_path / "bare" / "notes.txt").write_text("mine")
     with pytest.raises(OutputError, match="not a fipy-granular output directory"):
         with OutputDirectory(tmp_path / "bare", "resume"):
             pass

@@ -51,9 +51,11 @@ def test_a_link_made_during_a_run_is_refused_not_written_through(tmp_path):
         assert not (out / "metrics.json").exists()
 
 
-def test_a_run_killed_before_its_first_checkpoint_says_how_to_start_again(tmp_path, capsys):
+def test_a_run_killed_before_its_first_checkpoint_resumes_from_its_config(tmp_path, capsys):
     """kill -9 just after ``config.toml`` (a stranger's probe: ``--resume`` said only 'nothing
-    to resume', a new run 'give --overwrite'): the refusal names the way out, which works."""
+    to resume'; then it said to start again with ``--overwrite``, which without the config
+    ran the built-in default over it): ``--resume`` starts the run from its config.toml,
+    and the result is that of the config run anew."""
     from fipy_granular.cli import main
     from fipy_granular.config.api import resolve, to_toml
     out = tmp_path / "out"
@@ -61,12 +63,13 @@ def test_a_run_killed_before_its_first_checkpoint_says_how_to_start_again(tmp_pa
                    "run": {"rise": 2.0, "frames": 1, "vtk": False, "pictures": False}})
     with OutputDirectory(out, "new"):  # what the run had written when it was killed
         atomic_write_text(out / "config.toml", to_toml(cfg))
-    assert main(["run", "--resume", str(out), "--quiet"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "starts again with --overwrite" in err, err
-    assert main(["run", str(out / "config.toml"), "-o", str(out), "--overwrite",
-                 "--quiet"]) == 0
-    assert (out / "metrics.json").is_file()
+    assert main(["run", "--resume", str(out), "--quiet"]) == 0, capsys.readouterr().err
+    fresh = tmp_path / "fresh"
+    assert main(["run", str(out / "config.toml"), "-o", str(fresh), "--quiet"]) == 0
+    import json
+    a, b = (json.loads((d / "metrics.json").read_text()) for d in (out, fresh))
+    for key in ("steps", "mass_balance", "config_hash"):
+        assert a[key] == b[key], key
 
 
 def test_a_kill_while_the_marker_is_written_leaves_a_directory_a_new_run_takes(tmp_path,

@@ -165,3 +165,51 @@ def test_a_cylinder_with_a_large_feed_has_room_for_its_rolling_layer(tmp_path, c
     from fipy_granular.run.job import run_job
     result = run_job(resolve(raw), output=tmp_path / "out", quiet=True)
     assert any("still roll at the end" in n for n in result["notes"])
+
+
+@pytest.mark.parametrize("written, text", [
+    ("config", "holds its config.toml only; `fipy-granular discharge"),
+    ("empty", "is left empty"),
+    ("nothing", "nothing was written"),
+])
+def test_a_discharge_stopped_before_its_checkpoint_says_what_it_left(
+        tmp_path, monkeypatch, capsys, written, text):
+    """A Ctrl-C or SIGTERM in a discharge's first second said 'nothing was written' when it
+    had written its config.toml, or left an empty directory (a stranger's probe)."""
+    import fipy_granular.run.job as job
+    fill = tmp_path / "fill"
+    (tmp_path / "fill.toml").write_text("[silo]\nlength = 20.0\n[run]\nrise = 2.0\n"
+                                        "frames = 1\npictures = false\nvtk = false\n")
+    assert main(["run", str(tmp_path / "fill.toml"), "-o", str(fill), "--quiet"]) == 0
+    out = tmp_path / "dis"
+
+    def stopped(cfg, output, **kw):
+        if written != "nothing":
+            out.mkdir()
+        if written == "config":
+            (out / "config.toml").write_text("")
+        raise KeyboardInterrupt
+    monkeypatch.setattr(job, "run_job", stopped)
+    capsys.readouterr()
+    assert main(["discharge", str(fill), "-o", str(out), "--quiet"]) == 130
+    assert text in capsys.readouterr().err
+
+
+def test_a_run_stopped_before_its_first_checkpoint_resumes_from_its_config_toml(tmp_path):
+    """What a stop in a run's first second leaves (its config.toml, no checkpoint) resumes
+    from that config: the advice was '--overwrite', which without the config ran the
+    built-in default over it."""
+    from fipy_granular.config.api import to_toml
+    from fipy_granular.io.atomic import atomic_write_text
+    from fipy_granular.io.outdir import OutputDirectory
+    from fipy_granular.run.job import run_job
+    cfg = resolve({"silo": {"length": 24.0},
+                   "run": {"rise": 2.0, "frames": 2, "pictures": False, "vtk": False}})
+    out = tmp_path / "out"
+    with OutputDirectory(out, "new"):
+        atomic_write_text(out / "config.toml", to_toml(cfg))
+    a = run_job(None, output=out, resume=True, quiet=True)
+    b = run_job(cfg, output=tmp_path / "fresh", quiet=True)
+    assert a["steps"] == b["steps"] and a["mass_balance"] == b["mass_balance"]
+    from fipy_granular.config.api import load
+    assert load(out / "config.toml")["silo"]["length"] == 24.0  # its own config, kept

@@ -154,6 +154,9 @@ class OutputDirectory:
         if self.mode == "resume":
             if state == "missing":
                 raise OutputError(f"{label}: does not exist; nothing to resume")
+            if state == "empty" and read_marker(self.path) is None:
+                raise OutputError(f"{label}: is empty (a run stopped before it wrote "
+                                  "anything); nothing to resume: run without --resume")
             if read_marker(self.path) is None:
                 raise OutputError(f"{label}: {_FOREIGN}")
         if state in ("own", "empty") and read_marker(self.path) is not None:

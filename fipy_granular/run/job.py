@@ -156,6 +156,9 @@ def run_resolved(cfg, output="silo-output", overwrite=False, resume=False, quiet
             if meta.get("complete") and (out / "metrics.json").is_file():
                 raise ConfigError(f"resume = {str(out)!r}: that run is complete")
             model, plan = geometry_of(cfg).build(cfg)
+        if resume and state is None:  # stopped before its first checkpoint: from t = 0
+            resume = False
+        if resume:
             model.restore(state)  # checked against the model's spec and books
             model.wall_time = float(meta.get("wall_time", 0.0))
             frames = [float(t) for t in meta.get("frames", [])]

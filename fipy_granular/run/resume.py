@@ -78,43 +78,61 @@ def check_meta(meta, times, where):
 
 def _differences(there, here, prefix=""):
     """The keys (dotted, in sorted order) where two resolved configs differ, with both
-    values: ``["silo.length = 20.0 in the run, 22.0 given", ...]``."""
+    values: ``["silo.length = 20.0 in the run, 22.0 given", ...]``.  A key left out and
+    one set to None are the same; a section only one side has is named as such."""
     from ..config.base import name, shown
     out = []
     for key in sorted(set(there) | set(here), key=str):
-        a, b = there.get(key, "<none>"), here.get(key, "<none>")
+        a, b = there.get(key), here.get(key)
         if a == b and type(a) is type(b):
             continue
         dotted = f"{prefix}{name(key)}"
         if isinstance(a, dict) and isinstance(b, dict):
             out += _differences(a, b, dotted + ".")
+        elif isinstance(a, dict) or isinstance(b, dict):
+            out.append(f"[{dotted}] {'only in the run' if isinstance(a, dict) else 'only given'}")
         else:
-            out.append(f"{dotted} = {shown(a)} in the run, {shown(b)} given")
+            out.append(f"{dotted} = {shown(a) if a is not None else 'unset'} in the run, "
+                       f"{shown(b) if b is not None else 'unset'} given")
     return out
 
 
+def _kind(cfg):
+    """The geometry a resolved config runs, by its section ("silo" by default)."""
+    from ..geometries import GEOMETRIES, geometry
+    return next(k for k in GEOMETRIES if geometry(k) is geometry_of(cfg))
+
+
 def _difference_text(there, here, most=3):
-    """The first ``most`` differences of :func:`_differences`, and how many more."""
+    """The first ``most`` differences of :func:`_differences`, and how many more; or, for
+    another kind of run, just that."""
+    if _kind(there) != _kind(here):
+        return f"that directory holds a {_kind(there)} run, the config given is a {_kind(here)}"
     found = _differences(there, here)
     more = f"; {len(found) - most} more" if len(found) > most else ""
     return "; ".join(found[:most]) + more if found else "compare with its config.toml"
 
 
 def resume_state(cfg, out):
-    """The config, checkpoint state and meta of an existing run directory, all checked."""
+    """The config, checkpoint state and meta of an existing run directory, all checked.
+
+    A run stopped before its first checkpoint (its ``config.toml`` written, no
+    ``checkpoint.npz``) gives ``(config, None, {})``: it starts again from that config."""
     cfg_path, ckpt = out / "config.toml", out / "checkpoint.npz"
-    for path in (cfg_path, ckpt):
-        if not path.is_file():
-            early = (path is ckpt and cfg_path.is_file() and not os.path.lexists(ckpt))
-            raise ConfigError(f"resume = {str(out)!r}: {path.name} is missing there (or not a "
-                              "regular file); nothing to resume" +
-                              ("; a run stopped before its first checkpoint starts again "
-                               "with --overwrite" if early else ""))
+    if not cfg_path.is_file():
+        raise ConfigError(f"resume = {str(out)!r}: config.toml is missing there (or not a "
+                          "regular file); nothing to resume")
+    early = not os.path.lexists(ckpt)  # stopped before its first checkpoint was written
+    if not early and not ckpt.is_file():
+        raise ConfigError(f"resume = {str(out)!r}: checkpoint.npz is not a regular file; "
+                          "nothing to resume")
     stored = load(cfg_path)
     if cfg is not None and config_hash(cfg) != config_hash(stored):
         raise CheckpointError(f"resume = {str(out)!r}: the checkpoint was made by a different "
                               f"config ({_difference_text(stored, cfg)}); run without "
                               "--resume or with that config")
+    if early:  # nothing computed yet: the run starts from its own config.toml, at t = 0
+        return stored, None, {}
     geo = geometry_of(stored)
     spec = geo.state_spec(stored)
     state, meta = load_checkpoint(ckpt, spec=spec, max_bytes=checkpoint_bytes(spec))
