@@ -15,7 +15,7 @@ from ..errors import ConfigError, ParameterError, quote
 from ..physics.flow import NEW_KEYS, SHEAR_RATE, FlowLaw
 
 __all__ = ["FLOW", "check_flow", "flow_from_config", "cell_state_names", "flow_notes",
-           "shear_blame", "nominal_fastest"]
+           "shear_blame", "nominal_fastest", "check_step_limit"]
 
 #: the [flow] keys
 FLOW = {
@@ -124,6 +124,27 @@ def shear_blame(cfg, steps, limit, steps_of):
     return base <= limit, (f"; flow.shear_rate = {f['shear_rate']:g} gamma takes about "
                            f"{steps / base:.3g} times the steps of the default "
                            f"{SHEAR_RATE:g} gamma (a faster thick layer, shorter steps)")
+
+
+def check_step_limit(cfg, steps, steps_of, run_key, advice=""):
+    """Refuse a config whose run would take more than ``LIMITS["steps"]`` time steps.
+
+    One line naming ``flow.shear_rate`` where it drives the run past the limit
+    (:func:`shear_blame`, with ``steps_of`` the estimate of a config), else
+    ``run.duration`` if the config gives it, else ``run_key`` (``run.rise``,
+    ``run.rotations``); ``advice`` is added after the limit.  The cylinder's and the
+    drum's check (the 2-D silo's blames more keys: its schema's ``_check_steps``).
+    """
+    from .base import LIMITS
+    limit = LIMITS["steps"]
+    if not steps > limit:
+        return
+    leads, clause = shear_blame(cfg, steps, limit, steps_of)
+    key = ("flow.shear_rate" if leads else
+           "run.duration" if cfg["run"]["duration"] is not None else run_key)
+    section, field = key.split(".")
+    raise ConfigError(f"{key} = {quote(cfg[section][field])}: about {steps:.3g} time steps, "
+                      f"more than {limit:g}{advice}{clause}")
 
 
 def flow_notes(cfg):

@@ -13,8 +13,8 @@ import numpy as np
 from ...config.base import (DURATION, FEED3D, HEIGHT, LENGTH, LIMITS, MIN_FEED3D, ROWS,
                              SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes)
 from ...config.floors import floor_points, geometry_floor, geometry_source
-from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
-                            nominal_fastest, shear_blame)
+from ...config.flow import (FLOW, cell_state_names, check_flow, check_step_limit,
+                            flow_from_config, nominal_fastest)
 from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.run import RUN, check_run
 from ...errors import ConfigError, ParameterError, quote
@@ -154,14 +154,7 @@ def resolve(cfg, base_dir=None):
                + ("radius",) if k == "radius" or given[k])
     check_memory(est["memory_bytes"], key, c[key[9:]], f"{c['nr']} x {c['nz']} deposit cells",
                  error=ConfigError)
-    if est["steps"] > lim["steps"]:
-        leads, clause = shear_blame(cfg, est["steps"], lim["steps"],
-                                    lambda alt: estimate(alt)["steps"])
-        key = ("flow.shear_rate" if leads else
-               "run.duration" if r["duration"] is not None else "run.rise")
-        section, field = key.split(".")
-        raise ConfigError(f"{key} = {quote(cfg[section][field])}: about {est['steps']:.3g} "
-                          f"time steps, more than {lim['steps']:g}{clause}")
+    check_step_limit(cfg, est["steps"], lambda alt: estimate(alt)["steps"], "run.rise")
     if r.get("view3d") is True:  # the default stays out of the resolved config: its hash,
         del r["view3d"]           # so the resume of a run made before the key, is unchanged
 

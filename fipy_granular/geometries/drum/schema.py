@@ -9,9 +9,9 @@ paper's thin flow and the hash it always had.
 
 import math
 
-from ...config.base import DURATION, LIMITS, SURFACE_LAYER, check_memory
-from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
-                            shear_blame)
+from ...config.base import DURATION, SURFACE_LAYER, check_memory
+from ...config.flow import (FLOW, cell_state_names, check_flow, check_step_limit,
+                            flow_from_config)
 from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.run import check_run, run_keys
 from ...errors import ConfigError, ParameterError, quote
@@ -143,15 +143,8 @@ def resolve(cfg, base_dir=None):
     key = "drum.n" if d["n"] is not None else "drum.radius"
     check_memory(est["memory_bytes"], key, d[key[5:]], f"{est['n_rho']} x {est['n_phi']} bed "
                  "cells", error=ConfigError)
-    if est["steps"] > LIMITS["steps"]:
-        leads, clause = shear_blame(cfg, est["steps"], LIMITS["steps"],
-                                    lambda alt: estimate(alt)["steps"])
-        key = ("flow.shear_rate" if leads else
-               "run.duration" if r["duration"] is not None else "run.rotations")
-        section, field = key.split(".")
-        raise ConfigError(f"{key} = {quote(cfg[section][field])}: about {est['steps']:.3g} "
-                          f"time steps, more than {LIMITS['steps']:g}; fewer rotations or a "
-                          f"coarser drum.n{clause}")
+    check_step_limit(cfg, est["steps"], lambda alt: estimate(alt)["steps"], "run.rotations",
+                     "; fewer rotations or a coarser drum.n")
 
 
 def build(cfg):
