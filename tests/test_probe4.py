@@ -123,6 +123,7 @@ def test_a_discharge_dry_run_refuses_other_units_as_the_discharge_does(tmp_path,
     ({"cylinder": {"radius": 1e4}}, "cylinder.radius = 10000.0: 20000 x "),
     ({"cylinder": {"radius": 20.0, "height": 1e7}}, "cylinder.height = 10000000.0: 40 x "),
     ({"cylinder": {"radius": 20.0, "height": 90.0, "nz": 10**7}}, "cylinder.nz = 10000000: "),
+    ({"cylinder": {"radius": 20.0}, "run": {"duration": 1e9}}, "run.duration = 1000000000.0: "),
 ])
 def test_a_cylinder_too_large_for_the_memory_names_a_key_the_config_gave(raw, start):
     """The rows were blamed as cylinder.nz = 27716 for a config that set only the radius."""
@@ -213,3 +214,18 @@ def test_a_run_stopped_before_its_first_checkpoint_resumes_from_its_config_toml(
     assert a["steps"] == b["steps"] and a["mass_balance"] == b["mass_balance"]
     from fipy_granular.config.api import load
     assert load(out / "config.toml")["silo"]["length"] == 24.0  # its own config, kept
+
+
+@pytest.mark.parametrize("raw, text", [
+    ({"drum": {"radius": 15.0, "omega": 1e-12}},
+     r"^run\.rotations = 5\.0: about [\d.e+]+ time steps, more than 2e\+09; fewer rotations "
+     r"or a coarser drum\.n$"),
+    ({"drum": {"radius": 15.0, "omega": 1e-12}, "run": {"duration": 1e10}},
+     r"^run\.duration = 10000000000\.0: about [\d.e+]+ time steps, more than 2e\+09; fewer"),
+])
+def test_the_step_limit_names_the_key_to_change(raw, text):
+    """config.flow.check_step_limit, the one refusal of both (a cylinder that long is
+    refused for its memory first): run.rotations, or run.duration when the config gives
+    it (the probe's drum of omega = 1e-12: 4.19e+14 steps)."""
+    with pytest.raises(ConfigError, match=text):
+        resolve(raw)

@@ -149,11 +149,16 @@ def resolve(cfg, base_dir=None):
     if c["nz"] is None:
         c["nz"] = default_rows(c["height"])
     est = estimate(cfg)
-    # the key the user gave that sets the larger direction; the radius sets the defaults
-    key = next(f"cylinder.{k}" for k in (("nr",) if c["nr"] > c["nz"] else ("nz", "height"))
-               + ("radius",) if k == "radius" or given[k])
-    check_memory(est["memory_bytes"], key, c[key[9:]], f"{c['nr']} x {c['nz']} deposit cells",
-                 error=ConfigError)
+    # the key the user gave that sets the larger direction; else what sets the default:
+    # the radius (the rings, the cone), or the run's length for a section that a long
+    # run.duration or a rise taller than the radius makes high
+    tall = ("run.duration" if r["duration"] is not None else
+            "run.rise" if r["rise"] > c["radius"] else "cylinder.radius")
+    key = next((f"cylinder.{k}" for k in (("nr",) if c["nr"] > c["nz"] else ("nz", "height"))
+                if given[k]), "cylinder.radius" if c["nr"] > c["nz"] else tall)
+    section, field = key.split(".")
+    check_memory(est["memory_bytes"], key, cfg[section][field],
+                 f"{c['nr']} x {c['nz']} deposit cells", error=ConfigError)
     check_step_limit(cfg, est["steps"], lambda alt: estimate(alt)["steps"], "run.rise")
     if r.get("view3d") is True:  # the default stays out of the resolved config: its hash,
         del r["view3d"]           # so the resume of a run made before the key, is unchanged
