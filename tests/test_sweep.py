@@ -113,8 +113,11 @@ def test_interrupted_sweep_rerun_completes_only_the_missing_cases(tmp_path, how)
     if how == "kill":
         os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, no goodbye
         proc.wait()
-    else:
+    else:  # an impatient user: Ctrl-C, then a SIGTERM 20 ms later; either may land inside
+        # distributed's own waits, which logged a NameError traceback from its event loop
         os.kill(proc.pid, signal.SIGINT)
+        time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGTERM)
         _, err = proc.communicate(timeout=120)
         assert proc.returncode == 130 and "run the same command again" in err
         assert "Traceback" not in err

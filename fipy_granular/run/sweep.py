@@ -366,38 +366,89 @@ def _run_sweep(spec, cases, resolved, ids, out, client, workers, scheduler, prog
     (out / "cases").mkdir(exist_ok=True)
     from ..io.atomic import atomic_write_text
     atomic_write_text(out / "sweep.json", json.dumps(spec, indent=2, default=str))
+    with _StopFlag() as stop:
+        return _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress,
+                          stop, spec)
 
-    from dask.distributed import Client, LocalCluster, as_completed
+
+class _StopFlag:
+    """SIGINT and SIGTERM as a flag while a sweep runs (in the main thread): the driver raises
+    its KeyboardInterrupt between polls, never inside ``distributed``'s own waits (an
+    interrupt there makes its event loop log a NameError traceback, distributed 2026.11)."""
+
+    def __init__(self):
+        self.signum, self.previous = None, {}
+
+    def __enter__(self):
+        import signal
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self.previous[sig] = signal.signal(sig, self._set)
+            except ValueError:  # not the main thread: the signals stay as they were
+                break
+        return self
+
+    def _set(self, signum, _frame):
+        self.signum = signum
+
+    def check(self):
+        if self.signum is not None:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        import signal
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        return False
+
+
+def _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress, stop, spec):
+    import time
+    from dask.distributed import Client, LocalCluster
+    # what the summary needs is loaded now, not when a stop asks for the summary at once
+    import scipy.io  # noqa: F401 - xarray's netCDF engine
+    import xarray  # noqa: F401
     own_cluster = own_client = None
-    if client is None:
-        if scheduler is not None:
-            client = own_client = Client(scheduler)
-        else:
-            n = workers or os.cpu_count() or 1
-            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
-            client = own_client = Client(own_cluster)
     results = [None] * len(cases)
     bar = _CaseProgress(len(cases), enabled=progress)
+    futures = {}
     try:
-        futures = {}
+        if client is None:
+            stop.check()
+            if scheduler is not None:
+                client = own_client = Client(scheduler)
+            else:
+                n = workers or os.cpu_count() or 1
+                own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           dashboard_address=None)
+                client = own_client = Client(own_cluster)
         for k, ((_, raw), cid) in enumerate(zip(cases, ids)):
+            stop.check()
             fut = client.submit(run_case, raw, str((out / "cases" / cid).resolve()),
                                 key=f"fipy-granular-case-{cid}-{k}", pure=False)
             futures[fut] = k
-        for fut in as_completed(futures):
-            k = futures[fut]
-            try:
-                results[k] = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a lost worker, say
-                results[k] = dict(status="failed", metrics=None, error=_error_line(exc))
-            if not isinstance(results[k], dict) or "status" not in results[k]:
-                results[k] = dict(status="failed", metrics=None,
-                                  error=f"case returned {quote(results[k])}")
-            bar.update(results[k]["status"])
+        pending = dict(futures)
+        while pending:
+            stop.check()
+            ready = [fut for fut in pending if fut.done()]
+            if not ready:
+                time.sleep(0.05)
+                continue
+            for fut in ready:
+                k = pending.pop(fut)
+                try:
+                    results[k] = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a lost worker, say
+                    results[k] = dict(status="failed", metrics=None, error=_error_line(exc))
+                if not isinstance(results[k], dict) or "status" not in results[k]:
+                    results[k] = dict(status="failed", metrics=None,
+                                      error=f"case returned {quote(results[k])}")
+                bar.update(results[k]["status"])
     except KeyboardInterrupt:
         for fut in futures:
             fut.cancel()
+        if own_cluster is not None:
+            _kill_workers(own_cluster)
         raise
     finally:
         bar.close()
@@ -410,6 +461,20 @@ def _run_sweep(spec, cases, resolved, ids, out, client, workers, scheduler, prog
         if own_cluster is not None:
             own_cluster.close()
     return ds
+
+
+def _kill_workers(cluster):
+    """End this driver's own worker processes at once: a worker busy in a case cannot answer
+    a graceful close, which then waits 4 s before killing it (distributed's Nanny.kill).  The
+    case killed keeps its last checkpoint; a re-run resumes it."""
+    import signal
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        pid = getattr(getattr(getattr(nanny, "process", None), "process", None), "pid", None)
+        if pid:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
 
 
 class _CaseProgress:
