@@ -307,14 +307,12 @@ def _cmd_steady(args):
         mix = presets.get(args.preset or "case-b")
     args.length = length if args.length is None else args.length
     args.feed_fraction = fraction if args.feed_fraction is None else args.feed_fraction
-    if args.points < 1:
-        raise _BadInput(f"--points = {args.points}: must be >= 1")
+    from .physics.steady import check_points  # the API's rule
+    check_points("--points", args.points)
     from .config.base import LENGTH  # the configs' silo.length range (grain sizes)
     if not LENGTH.holds(args.length):
         raise _BadInput(f"--length = {args.length!r}: {LENGTH.text()}")
     length = args.length * mix.grain_size
-    if args.points > 10**6:
-        raise _BadInput(f"--points = {args.points}: at most 1000000")
     if args.plot:
         parent = Path(args.plot).resolve().parent
         if not parent.is_dir():

@@ -75,10 +75,25 @@ def quote(value, limit=QUOTE_LIMIT):
 # the configs check): each returns the value as a Python number or raises a one-line
 # ParameterError naming the parameter.
 
+def _is_bool(value):
+    """A bool, Python's or numpy's (``numpy.bool_`` is no ``bool`` subclass, and
+    ``float(numpy.True_)`` is 1.0), by its type's name: this floor imports no numpy."""
+    return isinstance(value, bool) or (type(value).__name__ in ("bool_", "bool") and
+                                       type(value).__module__ == "numpy")
+
+
+def check_flag(name, value):
+    """``value`` as a bool if it is one (Python's or numpy's), else :class:`ParameterError`:
+    a config's ``true``/``false`` and nothing else (``"no"`` is a true string)."""
+    if not _is_bool(value):
+        raise ParameterError(f"{name} = {quote(value)}: must be True or False")
+    return bool(value)
+
+
 def check_finite(name, value):
     """``value`` as a finite float (not a bool, not a string: a config refuses ``"100"``
     too), else :class:`ParameterError`."""
-    if isinstance(value, (bool, str, bytes)):
+    if _is_bool(value) or isinstance(value, (str, bytes)):
         raise ParameterError(f"{name} = {quote(value)}: must be a number")
     try:
         value = float(value)
@@ -119,7 +134,7 @@ def check_count(name, value, minimum):
         ivalue = int(value)
     except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name} = {quote(value)}: must be an integer") from None
-    if isinstance(value, bool) or ivalue != value or ivalue < minimum:
+    if _is_bool(value) or ivalue != value or ivalue < minimum:
         raise ParameterError(f"{name} = {quote(value)}: must be an integer >= {minimum}")
     return ivalue
 

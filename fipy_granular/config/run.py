@@ -8,7 +8,7 @@ whose checks are the models' own).
 
 from ..errors import ConfigError, ParameterError
 from ..numerics.stepping import check_reference, check_stepping
-from .base import LIMITS, check_all
+from .base import LIMITS, check_all, shown
 
 __all__ = ["RUN", "check_run", "run_keys", "COORDINATES", "DEFAULT_RISE"]
 
@@ -58,6 +58,30 @@ RUN = {
     "gamma_dt": (float, 0.1, "reference stepping: largest gamma dt, in (0, 0.5]"),
     "backend": (str, "numba", "'numba' (compiled loop) or 'fipy' (FiPy terms, slow)"),
 }
+
+
+#: the [run] keys each stepping reads: the other stepping's keys do nothing in a run
+STEPPING_KEYS = {"fast": ("fast_cfl", "fast_uphill"), "reference": ("cfl", "gamma_dt")}
+
+
+def stepping_notes(cfg, defaults=None):
+    """A one-line note on the keys of the stepping a config does not use, where they differ
+    from their defaults (``run.cfl = 0.1`` under ``run.stepping = "fast"`` changes nothing);
+    ``defaults`` overrides :data:`RUN`'s (the drum's ``fast_uphill``)."""
+    r = cfg.get("run") or {}
+    stepping = r.get("stepping")
+    if stepping not in STEPPING_KEYS:
+        return []
+    defaults = {**{k: RUN[k][1] for keys in STEPPING_KEYS.values() for k in keys},
+                **(defaults or {})}
+    unused = [k for other, keys in STEPPING_KEYS.items() if other != stepping for k in keys
+              if r.get(k) is not None and r[k] != defaults[k]]
+    if not unused:
+        return []
+    given = " and ".join(f"run.{k} = {shown(r[k])}" for k in unused)
+    own = " and ".join(f"run.{k}" for k in STEPPING_KEYS[stepping])
+    return [f"{given}: not used by run.stepping = {shown(stepping)}, whose step is set by "
+            f"{own}"]
 
 
 def run_keys(*names, **changed):

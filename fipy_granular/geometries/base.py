@@ -61,6 +61,8 @@ class Geometry:
     optional_sections = ()
     #: the physical metrics (prefixes of their dotted names) that ``info`` shows
     physical_summary = ("t", "rise_rate")
+    #: the stepping keys' defaults where they differ from [run]'s (config.run.stepping_notes)
+    stepping_defaults = None
 
     # ---------------------------------------------------------------- configs
     @property
@@ -193,7 +195,8 @@ class Geometry:
         (printed by the run and the dry run): by default those of its ``[flow]``
         (:func:`~fipy_granular.config.flow.flow_notes`)."""
         from ..config.flow import flow_notes
-        return flow_notes(cfg)
+        from ..config.run import stepping_notes
+        return stepping_notes(cfg, self.stepping_defaults) + flow_notes(cfg)
 
     def result_notes(self, cfg, model, result, start):
         """One-line notes on a finished run whose result falls short of what its config asked

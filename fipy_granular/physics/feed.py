@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError, check_finite, quote
+from ..errors import ParameterError, check_finite, check_flag, quote
 
 __all__ = ["Constant", "Square", "Sine", "Table", "as_schedule", "from_dict", "SCHEDULES"]
 
@@ -353,7 +353,7 @@ class Table(_Schedule):
                                  "'step' or 'linear'")
         self.times, self.J1s, self.J2s = t, j1, j2
         self.interpolation = interpolation
-        self.repeat = bool(repeat)
+        self.repeat = check_flag("repeat", repeat)
         self._cum = np.zeros((2, t.size))  # integral from 0 to each row
         h = np.diff(t)
         for a, j in enumerate((j1, j2)):

@@ -27,7 +27,7 @@ from .._jit import njit
 from scipy.integrate import solve_ivp
 from scipy.special import expit
 
-from ..errors import ParameterError, check_fraction, check_positive
+from ..errors import ParameterError, check_count, check_flag, check_fraction, check_positive
 from .mixture import Mixture
 
 __all__ = ["SteadyProfile", "steady_fill", "power_law_exponent", "power_law", "PowerLaw",
@@ -172,6 +172,18 @@ def _balance(mix, f, fc, u, r0=0.0):
 
 
 # ---------------------------------------------------------------- the profile
+#: most positions of a steady profile (the API's ``points`` and the CLI's ``--points``)
+MAX_POINTS = 10**6
+
+
+def check_points(name, points):
+    """``points`` as an int in [1, :data:`MAX_POINTS`], else a one-line ParameterError."""
+    points = check_count(name, points, 1)
+    if points > MAX_POINTS:
+        raise ParameterError(f"{name} = {points}: must lie in [1, {MAX_POINTS}]")
+    return points
+
+
 def _check_x(x, length):
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size < 1:
@@ -210,11 +222,10 @@ def steady_fill(mixture, length, feed_fraction, x=None, exact=True, flux=1.0, po
         raise ParameterError(f"mixture = {mixture!r}: must be a fipy_granular.Mixture")
     length = check_positive("length", length)
     f0 = check_fraction("feed_fraction", feed_fraction)
+    exact = check_flag("exact", exact)
     flux = check_positive("flux", flux)
     if x is None:
-        points = int(points)
-        if points < 1:
-            raise ParameterError(f"points = {points!r}: must be >= 1")
+        points = check_points("points", points)
         x = length * np.arange(1, points + 1) / points
     x = _check_x(x, length)
     g, v = mixture.gamma, mixture.v
@@ -262,7 +273,7 @@ def steady_fill(mixture, length, feed_fraction, x=None, exact=True, flux=1.0, po
     R = w * x / v
     return SteadyProfile(x=x, R=R, R1=f * R, R2=fc * R, theta=theta,
                          phi1=f * (1.0 + fc * r), phi2=fc * (1.0 - f * r), f=f,
-                         length=length, feed_fraction=f0, w=w, exact=bool(exact),
+                         length=length, feed_fraction=f0, w=w, exact=exact,
                          eta=power_law_exponent(mixture), mixture=mixture)
 
 

@@ -87,9 +87,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.special import expit
 
-from ..errors import ParameterError, check_fraction, check_positive
+from ..errors import ParameterError, check_flag, check_fraction, check_positive
 from .mixture import Mixture
-from .steady import _balance, _fixed_point, power_law_exponent
+from .steady import _balance, _fixed_point, check_points, power_law_exponent
 
 __all__ = ["CylindricalSteadyProfile", "steady_fill_cylindrical"]
 
@@ -194,6 +194,7 @@ def steady_fill_cylindrical(mixture, radius, feed_fraction, r=None, exact=True,
         raise ParameterError(f"mixture = {mixture!r}: must be a fipy_granular.Mixture")
     rw = check_positive("radius", radius)
     f0 = check_fraction("feed_fraction", feed_fraction)
+    exact = check_flag("exact", exact)
     g, v = mixture.gamma, mixture.v
     rs = 2.0 * mixture.grain_size if spout_radius is None else \
         check_positive("spout_radius", spout_radius)
@@ -209,9 +210,7 @@ def steady_fill_cylindrical(mixture, radius, feed_fraction, r=None, exact=True,
         w = 2.0 * rs / us if rise_rate is None else check_positive("rise_rate", rise_rate)
         Q = math.pi * w * us
     if r is None:
-        points = int(points)
-        if points < 1:
-            raise ParameterError(f"points = {points!r}: must be >= 1")
+        points = check_points("points", points)
         r = rs + (rw - rs) * np.arange(points) / points
     r = _check_r(r, rs, rw)
     u = (rw - r) * (rw + r)           # no cancellation near the wall
@@ -265,4 +264,4 @@ def steady_fill_cylindrical(mixture, radius, feed_fraction, r=None, exact=True,
     return CylindricalSteadyProfile(
         r=r, R=R, R1=f * R, R2=fc * R, theta=theta, phi1=f * (1.0 + fc * rr),
         phi2=fc * (1.0 - f * rr), f=f, u=u, radius=rw, spout_radius=rs, feed_fraction=f0,
-        w=w, flux=Q, exact=bool(exact), eta=power_law_exponent(mixture), mixture=mixture)
+        w=w, flux=Q, exact=exact, eta=power_law_exponent(mixture), mixture=mixture)

@@ -406,8 +406,9 @@ def _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress, 
     import time
     from dask.distributed import Client, LocalCluster
     # what the summary needs is loaded now, not when a stop asks for the summary at once
-    import scipy.io  # noqa: F401 - xarray's netCDF engine
-    import xarray  # noqa: F401
+    import importlib
+    for name in ("pandas", "xarray", "scipy.io"):  # scipy.io: xarray's netCDF engine
+        importlib.import_module(name)
     own_cluster = own_client = None
     results = [None] * len(cases)
     bar = _CaseProgress(len(cases), enabled=progress)

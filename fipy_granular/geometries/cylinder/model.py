@@ -66,7 +66,7 @@ import numpy as np
 
 from ..._jit import njit
 from ...config.base import FEED3D, HEIGHT, LENGTH, MIN_FEED3D, ROWS, SLOPE_CELLS, SURFACE_LAYER
-from ...errors import ParameterError, check_finite, check_positive, quote
+from ...errors import ParameterError, check_finite, check_flag, check_positive, quote
 from ...numerics import rings as ck
 from ...numerics import rings_flow as rf
 from ...numerics.deposit import Deposit, exchange_all, surface_composition
@@ -366,7 +366,7 @@ class CylindricalSilo(SurfaceOnDeposit):
             if height is None else height, mixture)
         self.nz = ROWS.check("nz", default_rows(self.height, d) if nz is None else nz)
         check_section_memory(self, dict(radius=radius, nr=nr, height=height, nz=nz))
-        self.small_angle = bool(small_angle)
+        self.small_angle = check_flag("small_angle", small_angle)
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
         self.dt_max = math.inf if dt_max is None else check_positive("dt_max", dt_max)
         self.stepping, self.fast_cfl, self.fast_uphill = check_stepping(

@@ -14,6 +14,7 @@ class DrumGeometry(Geometry):
     summary_columns = ("segregation_index", "core_minus_rim")
     memory_keys = ("drum.n", "drum.radius")
     optional_sections = schema.OPTIONAL
+    stepping_defaults = {"fast_uphill": schema.STEPPING["fast_uphill"]}
 
     @property
     def metric_kinds(self):

@@ -40,7 +40,7 @@ import time
 import numpy as np
 
 from ...config.base import SURFACE_LAYER, check_memory
-from ...errors import (ParameterError, SimulationError, check_count, check_finite,
+from ...errors import (ParameterError, SimulationError, check_count, check_finite, check_flag,
                        check_positive, quote)
 from ...numerics.stepping import (BROKEN, DRUM_FAST_UPHILL, THETA_MAX, check_reference,
                                   check_stepping, drum_floor_speed)
@@ -143,7 +143,7 @@ class Drum(DrumCheckpoint):
             raise ParameterError(f"slide_angle = {given}: degrees between the chord's angle "
                                  f"({math.degrees(self.beta):.4g}) and 89")
         self.slide = math.radians(slide)
-        self.advect_store = bool(advect_store)
+        self.advect_store = check_flag("advect_store", advect_store)
         R = self.radius
         area = self.fill * math.pi * R * R
         # the store's thickness depends on c, c on e: two fixed-point passes suffice

@@ -45,7 +45,7 @@ import numpy as np
 
 from ..._jit import njit
 from ...config.base import HEIGHT, LENGTH, ROWS, SLOPE_CELLS, SURFACE_LAYER, check_feed_rates
-from ...errors import ParameterError, check_positive
+from ...errors import ParameterError, check_flag, check_positive
 from ...numerics.deposit import Deposit, exchange_all, layer_composition
 from ...numerics.flow_state import hysteresis_stops, percolation_relax, percolation_transport
 from ...numerics.kernel import (angle_and_fast_limit, downhill_angle, exact_exchange,
@@ -322,7 +322,7 @@ class Silo(SurfaceOnDeposit):
                              if ny is None else ny)
         check_deposit_memory(self, dict(length=length, nx=nx, height=height, ny=ny))
         J1, J2 = self.feed = tuple(float(j) for j in self.schedule.mean())
-        self.small_angle = bool(small_angle)
+        self.small_angle = check_flag("small_angle", small_angle)
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)
         self.dt_max = math.inf if dt_max is None else check_positive("dt_max", dt_max)
         self.stepping, self.fast_cfl, self.fast_uphill = check_stepping(
