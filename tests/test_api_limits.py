@@ -262,9 +262,9 @@ def test_cell_counts_follow_the_one_rule_at_its_edge(case, monkeypatch):
 def test_the_drums_rotations_have_the_configs_cap(monkeypatch):
     """``run.rotations`` lies in (0, 1e5]; ``Drum.run(rotations=...)`` ran any number (the
     controller is replaced: nothing is stepped)."""
-    import fipy_granular.run.controller as controller
+    import fipy_granular.run.drive as drive
     ends = []
-    monkeypatch.setattr(controller, "run_to", lambda model, until, *a: ends.append(until))
+    monkeypatch.setattr(drive, "run_to", lambda model, until, *a: ends.append(until))
     drum = fg.Drum(MIX, 10 * D, omega=0.002 * G)
     drum.run(rotations=1e5)
     assert ends == [pytest.approx(1e5 * 2 * 3.141592653589793 / (0.002 * G), rel=1e-12)]

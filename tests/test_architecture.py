@@ -84,7 +84,7 @@ def test_numerics_imports_no_geometry_config_run_or_io(path):
         assert n.startswith(("fipy_granular.numerics", "fipy_granular.physics",
                              "fipy_granular.errors", "fipy_granular._jit")) or \
             (path.name == "state.py" and n in ("fipy_granular.io.vtk",
-                                               "fipy_granular.run.controller")), (path, n)
+                                               "fipy_granular.run.drive")), (path, n)
 
 
 def test_deposit_and_surface_kernels_do_not_import_each_other():

@@ -269,7 +269,7 @@ class SurfaceOnDeposit:
         self
         """
         from ..io.vtk import series_for
-        from ..run.controller import run_to
+        from ..run.drive import run_to
         writer = None if output is None else series_for(self._writers, output, overwrite)
         write = None if writer is None else (
             lambda m: writer.write_datasets(m.t, m.frame_datasets()))

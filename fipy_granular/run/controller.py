@@ -35,9 +35,8 @@ Handlers:
 import math
 import time
 
-from ..errors import ParameterError, _is_bool, check_finite, quote
 
-__all__ = ["Controller", "FrameInterrupted", "frame_times", "run_to"]
+__all__ = ["Controller", "FrameInterrupted", "frame_times"]
 
 
 class FrameInterrupted(Exception):
@@ -184,39 +183,3 @@ class Controller:
             if self.stop_reason is not None and self.frames_done < len(self.times):
                 return "stopped"
         return "done"
-
-
-def run_to(model, until, every=None, write=None, progress=None, on_frame=None):
-    """The short way to drive a model to ``until``: what ``Silo.run`` and its kin do.
-
-    Frames at whole multiples of ``every`` (default ``until / 20``) and at
-    ``until``; ``write(model)`` at each frame (the start included),
-    ``on_frame(model)`` at each frame after the start, ``progress(model)``
-    between chunks.  Returns ``model``.
-    """
-    from ..config.base import DURATION, LIMITS  # the configs' run.duration and run.frames
-    until = check_finite("until", until)
-    if until < model.t:
-        raise ParameterError(f"until = {quote(until)}: before the current time {model.t:g}")
-    mixture = getattr(model, "mixture", None)
-    if until > model.t and mixture is not None:
-        DURATION.check("until", until - model.t, mixture, shown=until,
-                       what=f"the time from t = {model.t:g} ")
-    if every is None:
-        every = until / 20
-    elif _is_bool(every) or not (check_finite("every", every) > 0):
-        raise ParameterError(f"every = {quote(every)}: must be > 0")
-    every = float(every)
-    frames = (until - model.t) / every if every > 0 else 0.0
-    if frames > LIMITS["frames"]:
-        raise ParameterError(f"every = {quote(every)}: {frames:.3g} frames from t = "
-                             f"{model.t:g} to until = {until:g}, more than {LIMITS['frames']}")
-    ctl = Controller(model, frame_times(until, every=every, start=model.t))
-    if write is not None:
-        ctl.add_frame_handler(lambda m, k: write(m))
-    if on_frame is not None:
-        ctl.add_frame_handler(lambda m, k: on_frame(m) if k > 0 else None)
-    if progress is not None:
-        ctl.add_wall_handler(progress, 0.0)
-    ctl.run()
-    return model

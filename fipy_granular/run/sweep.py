@@ -37,6 +37,7 @@ from ..errors import CheckpointError, ConfigError
 from ..io.jsonfile import read_json
 from ..geometries import GEOMETRIES, all_geometries, geometry_of
 from ..errors import quote
+from .sweep_control import CaseProgress, StopFlag, kill_workers
 
 #: most cases a sweep may have (checked before the cases are listed)
 MAX_CASES = 10000
@@ -366,40 +367,9 @@ def _run_sweep(spec, cases, resolved, ids, out, client, workers, scheduler, prog
     (out / "cases").mkdir(exist_ok=True)
     from ..io.atomic import atomic_write_text
     atomic_write_text(out / "sweep.json", json.dumps(spec, indent=2, default=str))
-    with _StopFlag() as stop:
+    with StopFlag() as stop:
         return _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress,
                           stop, spec)
-
-
-class _StopFlag:
-    """SIGINT and SIGTERM as a flag while a sweep runs (in the main thread): the driver raises
-    its KeyboardInterrupt between polls, never inside ``distributed``'s own waits (an
-    interrupt there makes its event loop log a NameError traceback, distributed 2026.11)."""
-
-    def __init__(self):
-        self.signum, self.previous = None, {}
-
-    def __enter__(self):
-        import signal
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            try:
-                self.previous[sig] = signal.signal(sig, self._set)
-            except ValueError:  # not the main thread: the signals stay as they were
-                break
-        return self
-
-    def _set(self, signum, _frame):
-        self.signum = signum
-
-    def check(self):
-        if self.signum is not None:
-            raise KeyboardInterrupt
-
-    def __exit__(self, *exc):
-        import signal
-        for sig, handler in self.previous.items():
-            signal.signal(sig, handler)
-        return False
 
 
 def _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress, stop, spec):
@@ -411,7 +381,7 @@ def _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress, 
         importlib.import_module(name)
     own_cluster = own_client = None
     results = [None] * len(cases)
-    bar = _CaseProgress(len(cases), enabled=progress)
+    bar = CaseProgress(len(cases), enabled=progress)
     futures = {}
     try:
         if client is None:
@@ -449,7 +419,7 @@ def _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress, 
         for fut in futures:
             fut.cancel()
         if own_cluster is not None:
-            _kill_workers(own_cluster)
+            kill_workers(own_cluster)
         raise
     finally:
         bar.close()
@@ -462,49 +432,3 @@ def _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress, 
         if own_cluster is not None:
             own_cluster.close()
     return ds
-
-
-def _kill_workers(cluster):
-    """End this driver's own worker processes at once: a worker busy in a case cannot answer
-    a graceful close, which then waits 4 s before killing it (distributed's Nanny.kill).  The
-    case killed keeps its last checkpoint; a re-run resumes it."""
-    import signal
-    for nanny in list(getattr(cluster, "workers", {}).values()):
-        pid = getattr(getattr(getattr(nanny, "process", None), "process", None), "pid", None)
-        if pid:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
-
-
-class _CaseProgress:
-    def __init__(self, total, enabled=True):
-        import sys
-        self.total, self.count, self.enabled = total, 0, enabled
-        self.counts = {}
-        self.bar = None
-        if enabled and sys.stderr.isatty():
-            try:
-                from tqdm import tqdm
-                self.bar = tqdm(total=total, unit="case", file=sys.stderr)
-            except ImportError:
-                self.bar = None
-
-    def update(self, status):
-        import sys
-        self.count += 1
-        self.counts[status] = self.counts.get(status, 0) + 1
-        if not self.enabled:
-            return
-        text = ", ".join(f"{v} {k}" for k, v in sorted(self.counts.items()))
-        if self.bar is not None:
-            self.bar.set_postfix_str(text, refresh=False)
-            self.bar.update(1)
-        else:
-            print(f"[fipy-granular sweep] {self.count}/{self.total} cases ({text})",
-                  file=sys.stderr, flush=True)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()

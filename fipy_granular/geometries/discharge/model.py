@@ -390,7 +390,7 @@ class Discharge:
     def run(self, until=None, every=None, progress=None):
         """Discharge until ``until`` (default the model's), frames every ``every``; returns
         self."""
-        from ...run.controller import run_to
+        from ...run.drive import run_to
         return run_to(self, self.until if until is None else until, every, None, progress)
 
 

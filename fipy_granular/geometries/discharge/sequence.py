@@ -253,7 +253,7 @@ class FillThenDischarge:
 
     def run(self, until=None, every=None, progress=None):
         """Fill, then discharge until ``until`` (default the end); returns self."""
-        from ...run.controller import run_to
+        from ...run.drive import run_to
         return run_to(self, self.end if until is None else until, every, None, progress)
 
     @property

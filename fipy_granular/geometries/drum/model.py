@@ -480,7 +480,7 @@ class Drum(DrumCheckpoint):
             ``self``.
         """
         from ...io.vtk import series_for
-        from ...run.controller import run_to
+        from ...run.drive import run_to
         if (rotations is None) == (until is None):
             raise ParameterError(f"rotations = {quote(rotations)}, until = {quote(until)}: give "
                                  "exactly one")
