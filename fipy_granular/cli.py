@@ -129,15 +129,7 @@ def _cmd_run(args):
               f"with `fipy-granular run --resume {output}`", file=sys.stderr)
         return 130
     except KeyboardInterrupt:  # outside the stepping: while loading, or writing the results
-        if (Path(output) / "checkpoint.npz").is_file():
-            print(f"interrupted: continue with `fipy-granular run --resume {output}`",
-                  file=sys.stderr)
-        elif (Path(output) / "config.toml").is_file():
-            print(f"interrupted before the first checkpoint: {output} holds the run's "
-                  f"config.toml only; `fipy-granular run --resume {output}` starts it from "
-                  "there", file=sys.stderr)
-        else:
-            print("interrupted before the run started; nothing was written", file=sys.stderr)
+        print(_stopped_early(output, f"fipy-granular run --resume {output}"), file=sys.stderr)
         return 130
     import signal
     # the run is complete: a Ctrl-C while it is reported is moot (the handler is put back:
@@ -159,6 +151,20 @@ def _cmd_run(args):
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
     return 0
+
+
+def _stopped_early(out, again):
+    """The line of a Ctrl-C outside the stepping (while loading, or writing the results) of a
+    run into ``out``: what ``out`` holds and the command ``again`` that goes on."""
+    out = Path(out)
+    if (out / "checkpoint.npz").is_file():
+        return f"interrupted: continue with `{again}`"
+    if (out / "config.toml").is_file():
+        return (f"interrupted before the first checkpoint: {out} holds its config.toml only; "
+                f"`{again}` starts it from there")
+    if out.is_dir() and not any(out.iterdir()):
+        return f"interrupted before the run started; {out} is left empty"
+    return "interrupted before the run started; nothing was written"
 
 
 def _cmd_geometry(args, command):
@@ -183,15 +189,7 @@ def _cmd_geometry(args, command):
               f"with `{again}`", file=sys.stderr)
         return 130
     except KeyboardInterrupt:
-        if (out / "checkpoint.npz").is_file():
-            print(f"interrupted: continue with `{again}`", file=sys.stderr)
-        elif (out / "config.toml").is_file():
-            print(f"interrupted before the first checkpoint: {out} holds its config.toml "
-                  f"only; `{again}` starts it from there", file=sys.stderr)
-        elif out.is_dir() and not any(out.iterdir()):
-            print(f"interrupted before the run started; {out} is left empty", file=sys.stderr)
-        else:
-            print("interrupted before the run started; nothing was written", file=sys.stderr)
+        print(_stopped_early(out, again), file=sys.stderr)
         return 130
     if not args.quiet:
         mb = result["mass_balance"]

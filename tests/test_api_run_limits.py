@@ -48,3 +48,13 @@ def test_until_is_a_number_and_the_limit_counts_from_the_model_time():
     # every makes the frame count the refusal)
     with pytest.raises(fg.ParameterError, match="^every = "):
         model.run(until=0.5 + LIMITS["duration"] / MIX.gamma, every=1e-3)
+
+
+def test_an_output_name_too_long_is_one_line(tmp_path):
+    """``run(output=...)`` with a name longer than the file system takes: an OutputError of
+    one line (it was a bare OSError with the whole name), and nothing written."""
+    model = BUILD["silo"]()
+    with pytest.raises(fg.OutputError, match=r"^output '.*\(\d+ characters\): file name too "
+                                             r"long \(ENAMETOOLONG\); nothing was written$"):
+        model.run(until=0.1, output=tmp_path / ("x" * 300))
+    assert list(tmp_path.iterdir()) == [] and model.steps == 0

@@ -274,7 +274,14 @@ def test_a_resume_naming_a_moved_fill_or_another_option_says_so(finished, tmp_pa
     status, _, err = run_cli(capsys, "discharge", run, "-o", out, "--resume",
                              "--outlet-width", "8")
     assert status == 2 and err.count("\n") == 1 and "different config" not in err, err
-    assert "--outlet-width = 8.0: the discharge in" in err and "outlet_width = 6.0" in err
+    assert ("--outlet-width = 8.0 (it began with discharge.outlet_width = 6.0): the discharge "
+            "in") in err
+    # two options changed: both named in the one line (only the first was)
+    status, _, err = run_cli(capsys, "discharge", run, "-o", out, "--resume",
+                             "--outlet-width", "8", "--kinematic-b", "7")
+    assert status == 2 and err.count("\n") == 1, err
+    assert ("--outlet-width = 8.0 (it began with discharge.outlet_width = 6.0); "
+            "--kinematic-b = 7.0 (it began with discharge.kinematic_b = ") in err, err
 
 
 def test_a_discharge_config_naming_a_fill_takes_the_key_too(units_fill, tmp_path):

@@ -145,8 +145,11 @@ class OutputDirectory:
 
     def check(self):
         """Refuse (:class:`OutputError`) a directory this mode may not use; writes nothing."""
-        state = directory_state(self.path)
         label = self._label()
+        try:
+            state = directory_state(self.path)
+        except OSError as exc:  # a name too long, a directory not readable: one line
+            raise OutputError(f"{label}: {describe_oserror(exc)}; nothing was written") from None
         if state == "file":
             raise OutputError(f"{label}: is a file, not a directory; choose another --output")
         if state == "foreign":

@@ -33,13 +33,14 @@ from ..config.api import config_hash, estimate, resolve, to_toml
 from ..config.flow import shear_blame
 from ..config.physical import physical_metrics, physical_values
 from ..config.units import record_of
-from ..errors import ConfigError, ParameterError, SimulationError, WriteError
+from ..errors import (ConfigError, OutputError, ParameterError, SimulationError, WriteError,
+                      quote)
 from ..geometries import geometry_of
 from ..io.atomic import atomic_write_text, file_mode
 from ..io.names import describe_oserror
 from ..io.checkpoint import save_checkpoint
 from ..io.ledger import claim
-from ..io.outdir import OutputDirectory
+from ..io.outdir import OutputDirectory, directory_state
 from .controller import Controller
 from .progress import Progress
 from .resume import checkpoint_meta, resume_state
@@ -327,7 +328,17 @@ def redraw(directory, quiet=True, stream=None):
     old one (a picture of the package's only).
     """
     out = Path(directory)
-    with OutputDirectory(out, "resume", kind="run"):
+    why = {"missing": "does not exist", "file": "is a file, not a run's directory",
+           "empty": "is empty: no run to redraw",
+           "foreign": "not a fipy-granular output directory"}.get(directory_state(out))
+    if why is not None:  # said as redraw's (the resume's words name --overwrite, --output)
+        raise OutputError(f"redraw = {quote(str(out))}: {why}")
+    try:
+        directory = OutputDirectory(out, "resume", kind="run")
+        directory.__enter__()
+    except OutputError as exc:  # in use by a live run
+        raise OutputError(str(exc).replace(" or choose another --output", "")) from None
+    try:
         cfg, state, meta = resume_state(None, out)
         if meta.get("complete") is not True:
             raise ConfigError(f"redraw = {str(out)!r}: that run has not finished; finish it "
@@ -343,4 +354,6 @@ def redraw(directory, quiet=True, stream=None):
                 print(f"[fipy-granular] drawing {output[0]} ({k}/{len(outputs)})",
                       file=sys.stderr if stream is None else stream, flush=True)
             _draw(model, out, [output])
+    finally:
+        directory.__exit__(None, None, None)
     return [name for name, _ in outputs]

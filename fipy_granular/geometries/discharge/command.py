@@ -156,16 +156,19 @@ def _check_options(ours, keys, coords, args):
     given = [(f"--{k.replace('_', '-')}", k, v) for k, v in keys.items() if k != "fill"]
     if coords is not None:
         given.append(("--coordinates", "coordinates", coords))
+    differ = []
     for option, key, value in given:
         if option == "--surface-flow":
             option = "--no-surface-flow"
         began = r.get(key, "grains") if key == "coordinates" else c.get(key)
         if began != value:
             shown = "" if option == "--no-surface-flow" else f" = {value!r}"
-            raise ValueError(f"{option}{shown}: the discharge in {args.output!r} began with "
-                             f"{'run' if key == 'coordinates' else NAME}.{key} = {began!r} "
-                             "(its config.toml); a --resume continues it as it began: give "
-                             "its options or none, or start anew with --overwrite")
+            differ.append(f"{option}{shown} (it began with "
+                          f"{'run' if key == 'coordinates' else NAME}.{key} = {began!r})")
+    if differ:  # every option that differs, in one line
+        raise ValueError(f"{'; '.join(differ)}: the discharge in {args.output!r} began "
+                         "otherwise (its config.toml); a --resume continues it as it began: "
+                         "give its options or none, or start anew with --overwrite")
 
 
 def _coordinates(cfg, coords, args):
