@@ -12,7 +12,9 @@ deposit in 5 d x 5 d blocks (:func:`blocks`):
 
 Default: ``100:50:25,50,100,200,400 375:40:125,200,250,375,750,1500``; the README's
 table adds ``100:50:200,400,800,1600`` and ``375:40:3000`` (13 minutes on a busy machine)
-and the cylinder's ``--cylinder 100:30:50,100,200,400``.
+and the cylinder's ``--cylinder 100:30:50,100,200,400``.  The row height dy (and dx = dy)
+is varied by ``scripts/grid_convergence.py``, with these measurements (:func:`one`,
+:func:`wavelengths`, :func:`blocks`, :func:`block_difference`).
 """
 
 import sys
@@ -24,6 +26,7 @@ import numpy as np
 from fipy_granular.config.api import build, resolve
 from fipy_granular.analysis import layer_measurement
 from fipy_granular.geometries.silo.measure import run_metrics
+from fipy_granular.run.controller import frame_times
 
 #: the columns (fractions of L) the wavelength is averaged over
 XS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
@@ -33,14 +36,14 @@ CASES = ("100:50:25,50,100,200,400", "375:40:125,200,250,375,750,1500")
 BLOCK = 5.0
 
 
-def blocks(silo):
-    """phi_1 of the deposit in BLOCK x BLOCK blocks (volume-weighted; NaN where a block is
-    less than half full): a grid-independent picture of the layers."""
+def blocks(silo, size=BLOCK):
+    """phi_1 of the deposit in ``size`` x ``size`` blocks (grain sizes; volume-weighted; NaN
+    where a block is less than half full): a grid-independent picture of the layers."""
     dep, d = silo.deposit, silo.mixture.grain_size
     xc = (np.arange(dep.nx) + 0.5) * dep.dx / d
     yc = (np.arange(dep.ny) + 0.5) * dep.dy / d
-    bx = np.minimum((xc // BLOCK).astype(int), int(silo.length / d // BLOCK) - 1)
-    by = (yc // BLOCK).astype(int)
+    bx = np.minimum((xc // size).astype(int), int(silo.length / d // size) - 1)
+    by = (yc // size).astype(int)
     nbx, nby = bx.max() + 1, by.max() + 1
     v1 = np.zeros((nby, nbx))
     v2 = np.zeros((nby, nbx))
@@ -52,25 +55,61 @@ def blocks(silo):
     return np.where(full, v1 / np.where(full, v1 + v2, 1.0), np.nan)
 
 
-def one(L, rise, nx):
-    cfg = resolve({"silo": {"length": float(L), "nx": int(nx)},
-                   "run": {"rise": float(rise), "vtk": False, "pictures": False}})
-    silo, p = build(cfg)
-    t0 = time.perf_counter()
-    silo.advance(p["until"])
-    wall = time.perf_counter() - t0
-    m = run_metrics(silo)
-    # the wavelength at seven columns, x = 0.2 L ... 0.8 L: one column's five or so pairs
-    # quantise it (dy = d/2) and the layers' phase moves with the grid
+def wavelengths(silo):
+    """The wavelength / d averaged over the columns x = XS L and its standard error: one
+    column's five or so pairs quantise it (to the rows, dy) and the layers' phase moves with
+    the grid.  (mean, sem, the columns' values)."""
     waves = [layer_measurement(silo, x=f * silo.length)["wavelength"] for f in XS]
     waves = np.array([w for w in waves if w is not None and np.isfinite(w)]) / \
         silo.mixture.grain_size
+    sem = float(np.std(waves, ddof=1) / np.sqrt(len(waves))) if waves.size > 1 else float("nan")
+    return (float(np.mean(waves)) if waves.size else float("nan")), sem, waves
+
+
+def block_difference(b, fine):
+    """The mean |phi_1| difference of two :func:`blocks` pictures over the blocks both fill."""
+    n = tuple(min(a, c) for a, c in zip(b.shape, fine.shape))
+    both = np.isfinite(b[:n[0], :n[1]]) & np.isfinite(fine[:n[0], :n[1]])
+    return float(np.mean(np.abs(b[:n[0], :n[1]] - fine[:n[0], :n[1]])[both]))
+
+
+def one(L, rise, nx, ny=None, height=None, frames=None, block=BLOCK, silo_keys=None):
+    """The default stratifying fill of width L, rise ``rise`` (grain sizes) on ``nx`` columns
+    (and ``ny`` rows of a deposit ``height`` high: default the config's, 2 rows per grain),
+    measured.  ``frames``: stepped through the CLI's ``run.frames`` equal parts (the mean h of
+    each frame gives the measured rise rate); None: one advance (the nx table's runs)."""
+    s = {"length": float(L), "nx": int(nx), **(silo_keys or {})}
+    if ny is not None:
+        s.update(ny=int(ny), height=float(height))
+    cfg = resolve({"silo": s, "run": {"rise": float(rise), "vtk": False, "pictures": False}})
+    silo, p = build(cfg)
+    means = [(silo.t, float(np.mean(silo.h)))]
+    t0 = time.perf_counter()
+    if frames is None:
+        silo.advance(p["until"])
+    else:
+        for t in frame_times(p["until"], frames=frames)[1:]:
+            silo.advance(t)
+            means.append((silo.t, float(np.mean(silo.h))))
+    wall = time.perf_counter() - t0
+    m = run_metrics(silo, means if frames is not None else ())
+    mean_wave, sem_wave, _ = wavelengths(silo)
     d = silo.mixture.grain_size
     R = float(np.mean(silo.R1 + silo.R2)) / d
-    return dict(blocks=blocks(silo), mean_wave=float(np.mean(waves)),
-                sem_wave=float(np.std(waves, ddof=1) / np.sqrt(len(waves))), L=L, nx=nx, dx=L / nx, wavelength=m["layers"]["wavelength"],
+    return dict(blocks=blocks(silo, block), mean_wave=mean_wave, sem_wave=sem_wave, L=L, nx=nx,
+                dx=L / nx, wavelength=m["layers"]["wavelength"],
                 count=m["layers"]["count"], swing=m["layers"]["swing"],
-                front=m["segregation_front"]["width"], R=R, wall=wall)
+                front=m["segregation_front"]["width"], R=R, wall=wall, metrics=m,
+                steps=silo.steps, h=silo.h / d, x=silo.deposit.x / d, ny=silo.deposit.ny,
+                dy=silo.deposit.dy / d, deposit_bytes=deposit_bytes(silo.deposit))
+
+
+def deposit_bytes(dep):
+    """Bytes of a deposit's state arrays: the (ny, nx) books and the per-column arrays (the
+    frames' views, :meth:`~fipy_granular.numerics.deposit.Deposit.fields`, come on top)."""
+    cells = sum(a.nbytes for a in (dep.vol1, dep.vol2, dep.tsum, dep.cap))
+    return cells + sum(a.nbytes for a in (dep.colvol, dep.top, dep.layer1, dep.layer2,
+                                           dep.layert))
 
 
 def one_cylinder(radius, rise, nr):
@@ -128,10 +167,7 @@ def main(argv):
         ref = rows[-1]["mean_wave"]
         fine = rows[-1]["blocks"]
         for r in rows:
-            b = r["blocks"]
-            n = tuple(min(a, c) for a, c in zip(b.shape, fine.shape))
-            both = np.isfinite(b[:n[0], :n[1]]) & np.isfinite(fine[:n[0], :n[1]])
-            dphi = float(np.mean(np.abs(b[:n[0], :n[1]] - fine[:n[0], :n[1]])[both]))
+            dphi = block_difference(r["blocks"], fine)
             rel = r["mean_wave"] / ref - 1
             wl = r["wavelength"] if r["wavelength"] is not None else float("nan")
             fr = r["front"] if r["front"] is not None else float("nan")
