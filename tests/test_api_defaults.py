@@ -63,8 +63,9 @@ def test_a_default_too_large_for_the_memory_names_the_argument_that_sets_it(monk
     mix = fg.presets.stratification()
     with pytest.raises(ParameterError, match=r"^length = 3000\.0: 6000 x \d+ deposit cells"):
         fg.Silo(mix, 3000.0)
-    with pytest.raises(ParameterError, match=r"^height = 100000\.0: 200 x 200000 deposit"):
-        fg.Silo(mix, 100.0, height=1e5)
+    # past the cell budget the default rows are 2 d (numerics.state.default_rows)
+    with pytest.raises(ParameterError, match=r"^height = 400000\.0: 200 x 200000 deposit"):
+        fg.Silo(mix, 100.0, height=4e5)
     with pytest.raises(ParameterError, match=r"^ny = 200000: 200 x 200000 deposit"):
         fg.Silo(mix, 100.0, height=200.0, ny=200000)
     assert math.isfinite(fg.Silo(mix, 100.0).height)

@@ -145,8 +145,9 @@ def two_gb(monkeypatch):
 @pytest.mark.parametrize("raw,key", [
     ({"silo": {"nx": 1_000_000}}, "silo.nx = 1000000: 1000000 x "),
     ({"silo": {"nx": 200, "ny": 200_000}}, "silo.ny = 200000: 200 x 200000 deposit cells"),
-    ({"silo": {"height": 1e5}}, "silo.height = 100000.0: 200 x 200000 deposit cells"),
-    ({"run": {"rise": 5e4}}, "run.rise = 50000.0: 200 x "),
+    # past the cell budget the default rows are up to 2 d (numerics.state.default_rows)
+    ({"silo": {"height": 4e5}}, "silo.height = 400000.0: 200 x 200000 deposit cells"),
+    ({"run": {"rise": 2e5}}, "run.rise = 200000.0: 200 x "),
 ])
 def test_a_deposit_larger_than_the_memory_is_refused(two_gb, raw, key):
     msg = refused(lambda: cfgmod.resolve(raw), key)

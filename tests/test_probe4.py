@@ -125,8 +125,13 @@ def test_a_discharge_dry_run_refuses_other_units_as_the_discharge_does(tmp_path,
     ({"cylinder": {"radius": 20.0, "height": 90.0, "nz": 10**7}}, "cylinder.nz = 10000000: "),
     ({"cylinder": {"radius": 20.0}, "run": {"duration": 1e9}}, "run.duration = 1000000000.0: "),
 ])
-def test_a_cylinder_too_large_for_the_memory_names_a_key_the_config_gave(raw, start):
-    """The rows were blamed as cylinder.nz = 27716 for a config that set only the radius."""
+def test_a_cylinder_too_large_for_the_memory_names_a_key_the_config_gave(raw, start,
+                                                                       monkeypatch):
+    """The rows were blamed as cylinder.nz = 27716 for a config that set only the radius.
+    (A machine of 2 GB: the rows past the cell budget are 2 d, and a 1e4 d cylinder would
+    fit a large machine and be refused for its steps instead.)"""
+    import fipy_granular.config.base as cfgbase
+    monkeypatch.setattr(cfgbase, "available_memory", lambda: 2e9)
     with pytest.raises(ConfigError) as exc:
         resolve(raw)
     assert str(exc.value).startswith(start) and "of memory" in str(exc.value)

@@ -272,6 +272,14 @@ def available_memory():
     return min(found) if found else None
 
 
+def columns_lead(nx, ny):
+    """Whether a deposit of ``nx`` columns and ``ny`` rows too large for the memory is the
+    columns' doing: the direction with more cells is named (a tie: the columns), by a
+    config's refusal and a model's alike (rows past the cell budget are coarser than the
+    columns: numerics.state.default_rows)."""
+    return nx >= ny
+
+
 def check_memory(need, key, value, what, lower=False, error=ParameterError, hint=""):
     """Refuse arrays of ``need`` bytes that do not fit in :func:`available_memory`.
 

@@ -210,6 +210,20 @@ class Geometry:
         return "failed" if metrics is None else "n/a"
 
 
+def row_budget_notes(key, rows, height, columns):
+    """``[note]`` where a deposit's default rows were made coarser than d/2 by the cell budget
+    (:func:`~fipy_granular.numerics.state.default_rows`), else ``[]``; ``key`` names the rows'
+    key (``silo.ny``), ``height`` is in grain sizes."""
+    from ..numerics.state import ROW_BUDGET, default_rows
+    fine = default_rows(height)
+    if rows >= fine or rows != default_rows(height, columns=columns):
+        return []
+    return [f"{key} = {rows}: rows of {height / rows:.3g} d, not d/2 ({columns:,} x {fine:,} "
+            f"cells would pass the default budget of {ROW_BUDGET:,}); the layers' wavelength "
+            "moved by 0.2% in the 2-D cell's study, their recorded contrast blurs a little (README, 'The grid "
+            f"follows the width'); give {key} to choose"]
+
+
 def flow_lines(cfg):
     """The [flow] section's line for ``info`` (none without it: the paper's thin flow); the
     thin law's line leaves out the shear rate it does not use."""

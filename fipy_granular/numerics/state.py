@@ -18,7 +18,8 @@ from ..physics.mixture import check_angle
 from .stepping import BROKEN, FULL, MAX_STEPS, THETA_MAX
 
 __all__ = ["SurfaceOnDeposit", "start_surface", "heap_line", "area_to_heap", "column_state_spec",
-           "default_cells", "default_rows", "fill_height", "CELLS_PER_GRAIN"]
+           "default_cells", "default_rows", "fill_height", "CELLS_PER_GRAIN", "ROW_BUDGET",
+           "COARSEST_ROW"]
 
 #: cells per grain size of the default grid along the slope (the 2-D silo's ``nx``, the
 #: cylinder's ``nr``): the layer wavelength converges at first order in dx/d, within about
@@ -43,13 +44,32 @@ def default_cells(span, grain_size=1.0, least=3):
     return max(int(least), int(math.ceil(cells)))
 
 
-def default_rows(height, grain_size=1.0):
+#: deposit cells (columns x rows) past which the default rows grow coarser than d/2
+ROW_BUDGET = 10_000_000
+#: the coarsest default row, in grain sizes (README, "The grid follows the width": rows up to
+#: 2 d move the wavelength by 0.2% at dx = d/2; scripts/grid_convergence.py)
+COARSEST_ROW = 2.0
+
+
+def default_rows(height, grain_size=1.0, columns=None):
     """The default number of cell rows of a deposit ``height`` high: ``CELLS_PER_GRAIN`` per
     grain size, ``ceil(2 H / d)`` (the configs' ``silo.ny`` and ``cylinder.nz``, and the
     Python API's ``ny`` and ``nz``).  ``H / d`` is rounded to 9 digits first, as in
     :func:`default_cells`: a height of whole grains in the mixture's units (111 d of 0.1)
-    gets the rows of the round number (222), as its config does."""
-    return max(1, int(math.ceil(round(CELLS_PER_GRAIN * float(height) / float(grain_size), 9))))
+    gets the rows of the round number (222), as its config does.
+
+    With ``columns`` (the deposit's ``nx`` or ``nr``), a deposit past :data:`ROW_BUDGET`
+    cells gets as many rows as the budget allows, but never rows coarser than
+    :data:`COARSEST_ROW` grain sizes (an industrial silo: its memory and disk fall by up to
+    4 times; the surface flow does not read the rows, which only record what was laid, so
+    the layers' wavelength moves by 0.2% while their recorded swing blurs, 0.89 to 0.81 at
+    2 d; README, "The grid follows the width")."""
+    fine = max(1, int(math.ceil(round(CELLS_PER_GRAIN * float(height) / float(grain_size), 9))))
+    if columns is None or fine * int(columns) <= ROW_BUDGET:
+        return fine
+    coarse = max(1, int(math.ceil(round(float(height) / (COARSEST_ROW * float(grain_size)),
+                                        9))))
+    return max(coarse, min(fine, ROW_BUDGET // int(columns)))
 
 
 def fill_height(initial, foot, steepest, from_wall, poured, width, margin, scale=1.0):

@@ -5,7 +5,7 @@ import math
 from ...config.flow import cell_state_names
 from ...numerics.state import column_state_spec
 from ..base import (RISE_SHORT, Geometry, coordinate_scale, flow_lines, fmt, in_units,
-                    mass_balance_line, num)
+                    mass_balance_line, num, row_budget_notes)
 from . import schema
 
 __all__ = ["GEOMETRY", "CylinderGeometry"]
@@ -79,10 +79,11 @@ class CylinderGeometry(Geometry):
         ``(Q1 + Q2) / (2 pi r_s v)``, is far past the thin-flow picture."""
         import math
         from ...physics.flow import thin_law_note
-        notes = super().notes(cfg)
+        c, f = cfg["cylinder"], cfg["feed"]
+        height, nz = schema.section_size(cfg)
+        notes = super().notes(cfg) + row_budget_notes("cylinder.nz", nz, height, c["nr"])
         if (cfg.get("flow") or {}).get("law", "thin") != "thin":
             return notes
-        c, f = cfg["cylinder"], cfg["feed"]
         note = thin_law_note((f["Q1"] + f["Q2"]) / (2 * math.pi * c["spout_radius"]),
                              "the spout's rim")
         return notes + ([] if note is None else [note])

@@ -364,7 +364,7 @@ class CylindricalSilo(SurfaceOnDeposit):
         self.height = HEIGHT.check("height", default_height(
             mixture, self.radius, self.spout_radius, self.r, self.area, b, h0, self.feed)
             if height is None else height, mixture)
-        self.nz = ROWS.check("nz", default_rows(self.height, d) if nz is None else nz)
+        self.nz = ROWS.check("nz", default_rows(self.height, d, self.nr) if nz is None else nz)
         check_section_memory(self, dict(radius=radius, nr=nr, height=height, nz=nz))
         self.small_angle = check_flag("small_angle", small_angle)
         self.cfl, self.gamma_dt = check_reference(cfl, gamma_dt)

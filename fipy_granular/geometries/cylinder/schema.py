@@ -11,7 +11,8 @@ import math
 import numpy as np
 
 from ...config.base import (DURATION, FEED3D, HEIGHT, LENGTH, LIMITS, MIN_FEED3D, ROWS,
-                             SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes)
+                             SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes,
+                             columns_lead)
 from ...config.floors import floor_points, geometry_floor, geometry_source
 from ...config.flow import (FLOW, cell_state_names, check_flow, check_step_limit,
                             flow_from_config, nominal_fastest)
@@ -147,15 +148,16 @@ def resolve(cfg, base_dir=None):
                           f"{math.ceil(p['need'])} grain sizes; raise it or lower "
                           f"{'run.duration' if r['duration'] is not None else 'run.rise'}")
     if c["nz"] is None:
-        c["nz"] = default_rows(c["height"])
+        c["nz"] = default_rows(c["height"], columns=c["nr"])
     est = estimate(cfg)
     # the key the user gave that sets the larger direction; else what sets the default:
     # the radius (the rings, the cone), or the run's length for a section that a long
     # run.duration or a rise taller than the radius makes high
     tall = ("run.duration" if r["duration"] is not None else
             "run.rise" if r["rise"] > c["radius"] else "cylinder.radius")
-    key = next((f"cylinder.{k}" for k in (("nr",) if c["nr"] > c["nz"] else ("nz", "height"))
-                if given[k]), "cylinder.radius" if c["nr"] > c["nz"] else tall)
+    wide = columns_lead(c["nr"], c["nz"])  # the configs' rule: the direction with more cells
+    key = next((f"cylinder.{k}" for k in (("nr",) if wide else ("nz", "height"))
+                if given[k]), "cylinder.radius" if wide else tall)
     section, field = key.split(".")
     check_memory(est["memory_bytes"], key, cfg[section][field],
                  f"{c['nr']} x {c['nz']} deposit cells", error=ConfigError)
@@ -236,5 +238,5 @@ def section_size(cfg, p=None):
         height = c["height"]
     else:
         height = float(math.ceil((plan(cfg) if p is None else p)["need"]))
-    nz = c["nz"] if c["nz"] is not None else default_rows(height)
+    nz = c["nz"] if c["nz"] is not None else default_rows(height, columns=c["nr"])
     return height, nz

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from ...config.base import check_memory, column_sizes
+from ...config.base import check_memory, column_sizes, columns_lead
 from ...config.run import DEFAULT_RISE
 from ...errors import ParameterError, check_finite, check_positive
 from ...numerics.state import area_to_heap, fill_height, heap_line
@@ -88,11 +88,10 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
 def check_deposit_memory(silo, given):
     """Refuse a deposit of ``silo.nx x silo.ny`` cells that does not fit in the memory
     (:func:`~fipy_granular.config.base.check_memory`, the configs' check), naming the
-    argument that sets the finer direction: ``nx`` or ``ny`` where given (``given``: the
+    argument that sets the direction with more cells (:func:`~fipy_granular.config.base.
+    columns_lead`, the configs' rule): ``nx`` or ``ny`` where given (``given``: the
     constructor's arguments), else ``height`` or ``length``, which set their defaults."""
-    per_x, per_y = silo.nx / silo.length, silo.ny / silo.height
-    finer_x = per_x > per_y or (per_x == per_y and silo.nx >= silo.ny)  # a tie: the larger
-    order = ("nx", "length") if finer_x else ("ny", "height", "length")
+    order = ("nx", "length") if columns_lead(silo.nx, silo.ny) else ("ny", "height", "length")
     name = next(k for k in order if given[k] is not None)
     check_memory(column_sizes(silo.nx, silo.ny, 0, False)["memory_bytes"], name, given[name],
                  f"{silo.nx} x {silo.ny} deposit cells")

@@ -5,7 +5,7 @@ import numpy as np
 from ...config.flow import cell_state_names
 from ...numerics.state import column_state_spec
 from ..base import (RISE_SHORT, Geometry, coordinate_scale, flow_lines, fmt, in_units,
-                    mass_balance_line)
+                    mass_balance_line, row_budget_notes)
 from . import schema
 
 __all__ = ["GEOMETRY", "SiloGeometry"]
@@ -94,7 +94,8 @@ class SiloGeometry(Geometry):
         """The flow notes, and a thin law asked to carry a feed far past the thin-flow
         picture (issue 18)."""
         from ...physics.flow import thin_law_note
-        notes = super().notes(cfg)
+        s = cfg["silo"]
+        notes = super().notes(cfg) + row_budget_notes("silo.ny", s["ny"], s["height"], s["nx"])
         if (cfg.get("flow") or {}).get("law", "thin") != "thin":
             return notes
         peak = schema.feed_schedule(cfg).max_rate()

@@ -318,8 +318,9 @@ class Silo(SurfaceOnDeposit):
         self.height = HEIGHT.check("height", default_height(
             mixture, self.length, self.x, b, h0, self.schedule) if height is None else height,
             mixture)
-        self.ny = ROWS.check("ny", default_rows(self.height, mixture.grain_size)
-                             if ny is None else ny)
+        self.ny = ROWS.check("ny", default_rows(  # a stacked renewal reads rows: d/2 kept
+            self.height, mixture.grain_size, None if surface_renewal == "stacked" else self.nx)
+            if ny is None else ny)
         check_deposit_memory(self, dict(length=length, nx=nx, height=height, ny=ny))
         J1, J2 = self.feed = tuple(float(j) for j in self.schedule.mean())
         self.small_angle = check_flag("small_angle", small_angle)

@@ -15,7 +15,8 @@ rule); :func:`build` the :class:`~.model.Silo`.
 import math
 
 from ...config.base import (DURATION, HEIGHT, INFLUX, LENGTH, LIMITS, MIN_INFLUX, ROWS,
-                             SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes)
+                             SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes,
+                             columns_lead)
 from ...config.floors import floor_points, geometry_floor, geometry_source
 from ...config.mixture import MIXTURE, mixture_from_config
 from ...config.flow import (FLOW, cell_state_names, check_flow, flow_from_config,
@@ -317,9 +318,7 @@ def _check_memory(cfg, ny, ny_key, lower=False):
     """Refuse a deposit that does not fit in the available memory (``lower``: ny a lower bound)."""
     s, r = cfg["silo"], cfg["run"]
     nx = s["nx"]
-    height = s["height"] if s["height"] is not None else ny / 2.0
-    # the finer direction (cells per grain size) is the one that is too large
-    key = "silo.nx" if nx / s["length"] > ny / max(height, 1e-300) else ny_key
+    key = "silo.nx" if columns_lead(nx, ny) else ny_key
     if key == "silo.nx" and nx == default_cells(s["length"]):
         key = "silo.length"  # the default grid of the width (whether or not nx was written)
     section, field = key.split(".")
@@ -387,7 +386,7 @@ def resolve(cfg, base_dir=None):
     ny_key = _rows_key(cfg, poured_lb)
     ny_lb = (s["ny"] if s["ny"] is not None else
              default_rows(s["height"] if s["height"] is not None
-                          else poured_lb / s["length"] + 5.0))
+                          else poured_lb / s["length"] + 5.0, columns=_row_columns(s)))
     _check_memory(cfg, max(ny_lb, 1), ny_key, lower=s["ny"] is None and s["height"] is None)
     p = plan(cfg)
     _check_steps(cfg, p["area_to_heap"])
@@ -405,7 +404,7 @@ def resolve(cfg, base_dir=None):
                           f"over L = {s['length']:g} plus the slope); raise it or lower "
                           f"{'run.duration' if r['duration'] is not None else 'run.rise'}")
     if s["ny"] is None:
-        ny = default_rows(s["height"])
+        ny = default_rows(s["height"], columns=_row_columns(s))
         if ny > lim["cells_1d"]:
             key = ny_key
             section, field = key.split(".")
@@ -419,6 +418,13 @@ def resolve(cfg, base_dir=None):
     for key, value in zip(("output", "precision", "fields"), frame_defaults(s["nx"], s["ny"])):
         if r[key] is None:
             r[key] = value
+
+
+def _row_columns(s):
+    """The columns of the default rows' cell budget (numerics.state.default_rows), or None:
+    a "stacked" surface renewal reads the rows (its wavelength moves by 10% at rows of 2 d,
+    scripts/grid_convergence.py --renewal stacked), so its rows stay d/2."""
+    return None if s.get("surface_renewal") == "stacked" else s["nx"]
 
 
 def _rows_key(cfg, poured):
