@@ -96,3 +96,15 @@ def test_coarse_rows_leave_the_dynamics_and_record_the_same_layers():
     assert a["count"] == b["count"] == 5
     assert abs(a["wavelength"] - b["wavelength"]) < coarse.deposit.dy
     assert b["swing"] < a["swing"]
+
+
+def test_a_stacked_renewal_on_rows_thicker_than_half_its_layer_gets_a_note():
+    """The stacked memory reads the rows (docs/model.md, section 6.11): rows of 2 d under a
+    layer of 1 d say so; the default rows (d/2) do not."""
+    thick = resolve({"silo": {"length": 40.0, "surface_renewal": "stacked", "ny": 40}})
+    assert any(n.startswith("silo.surface_renewal = 'stacked' reads the rows: rows of ")
+               for n in geometry_of(thick).notes(thick))
+    fine = resolve({"silo": {"length": 40.0, "surface_renewal": "stacked"}})
+    mixed = resolve({"silo": {"length": 40.0, "ny": 40}})
+    for cfg in (fine, mixed):
+        assert not any("reads the rows" in n for n in geometry_of(cfg).notes(cfg))

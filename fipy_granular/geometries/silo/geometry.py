@@ -96,6 +96,12 @@ class SiloGeometry(Geometry):
         from ...physics.flow import thin_law_note
         s = cfg["silo"]
         notes = super().notes(cfg) + row_budget_notes("silo.ny", s["ny"], s["height"], s["nx"])
+        dy = s["height"] / s["ny"]
+        if s.get("surface_renewal") == "stacked" and dy > s["surface_layer"] / 2:
+            notes.append(f"silo.surface_renewal = 'stacked' reads the rows: rows of {dy:.3g} d, "
+                         f"over half the surface layer ({s['surface_layer']:g} d), deepen its "
+                         "memory (the wavelength grows by 3% at rows of d, 11% at 2 d; "
+                         "docs/model.md, section 6.11); a larger silo.ny keeps it to the layer")
         if (cfg.get("flow") or {}).get("law", "thin") != "thin":
             return notes
         peak = schema.feed_schedule(cfg).max_rate()
