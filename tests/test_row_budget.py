@@ -108,3 +108,20 @@ def test_a_stacked_renewal_on_rows_thicker_than_half_its_layer_gets_a_note():
     mixed = resolve({"silo": {"length": 40.0, "ny": 40}})
     for cfg in (fine, mixed):
         assert not any("reads the rows" in n for n in geometry_of(cfg).notes(cfg))
+
+
+def test_a_dry_run_expected_to_step_long_says_how_cells_of_d_save_time(monkeypatch):
+    """Past :data:`fipy_granular.run.report.SLOW_SECONDS` of expected stepping (set to 0 here,
+    so a small config shows it), a default grid gets the hint of cells of d; a given nx
+    does not."""
+    import fipy_granular.run.report as report
+    monkeypatch.setattr(report, "SLOW_SECONDS", 0.0)
+    lines = report.dry_run({"silo": {"length": 40.5}, "run": {"rise": 2.0}})
+    assert lines[-1] == ("note: silo.nx = 41 (cells of d, not d/2) steps about 5 times faster "
+                         "(4.6-5.3 measured at 375 and 1000 d) for a layer wavelength 2.8% "
+                         "longer (README, 'The grid follows the width')")
+    given = report.dry_run({"silo": {"length": 40.5, "nx": 100}, "run": {"rise": 2.0}})
+    assert given[-1].startswith("expected time:")
+    monkeypatch.setattr(report, "SLOW_SECONDS", 1e9)
+    assert report.dry_run({"silo": {"length": 40.5}, "run": {"rise": 2.0}})[-1].startswith(
+        "expected time:")

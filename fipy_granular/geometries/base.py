@@ -198,6 +198,11 @@ class Geometry:
         from ..config.run import stepping_notes
         return stepping_notes(cfg, self.stepping_defaults) + flow_notes(cfg)
 
+    def coarser_hint(self, cfg):
+        """For a dry run expected to step long: how a coarser default grid would save time
+        and what it costs in accuracy (one line), or None."""
+        return None
+
     def result_notes(self, cfg, model, result, start):
         """One-line notes on a finished run whose result falls short of what its config asked
         (``start``: :meth:`start_value` at t = 0): recorded in metrics.json's ``notes`` and

@@ -54,7 +54,14 @@ def dry_run(cfg=None, measure=True):
                          for label, cost, n, steps in parts)
         lines.append(f"expected time: about {total:,.1f} s of stepping, frames and pictures "
                      f"aside ({each}, measured now)")
+        hint = geo.coarser_hint(cfg) if total > SLOW_SECONDS else None
+        if hint:
+            lines.append(f"note: {hint}")
     return lines
+
+
+#: seconds of expected stepping past which a dry run says how a coarser grid would save time
+SLOW_SECONDS = 1800.0
 
 
 def measure_cost(cfg, seconds=0.3):

@@ -1,5 +1,7 @@
 """The 2-D silo (the paper's granular Hele-Shaw cell) as a geometry of configured runs."""
 
+import math
+
 import numpy as np
 
 from ...config.flow import cell_state_names
@@ -107,6 +109,18 @@ class SiloGeometry(Geometry):
         peak = schema.feed_schedule(cfg).max_rate()
         note = thin_law_note(peak, "the pour point")  # R = J / v (grain units: v = 1)
         return notes + ([] if note is None else [note])
+
+    def coarser_hint(self, cfg):
+        """Cells of d across, where the default d/2 is in use (README, "The grid follows the
+        width": 4.6-5.3 times faster at 375 and 1000 d, the wavelength 2.8% longer)."""
+        from ...numerics.state import default_cells
+        s = cfg["silo"]
+        if s["nx"] != default_cells(s["length"]):
+            return None
+        return (f"silo.nx = {max(3, math.ceil(round(s['length'], 9)))} (cells of d, not d/2) "
+                "steps about "
+                "5 times faster (4.6-5.3 measured at 375 and 1000 d) for a layer wavelength "
+                "2.8% longer (README, 'The grid follows the width')")
 
     def result_notes(self, cfg, model, result, start):
         """A fill asked to rise ``run.rise`` whose surface rose less than half of it (the
