@@ -121,6 +121,7 @@ def test_interrupted_sweep_rerun_completes_only_the_missing_cases(tmp_path, how)
         _, err = proc.communicate(timeout=120)
         assert proc.returncode == 130 and "run the same command again" in err
         assert "Traceback" not in err
+        assert "Restarting worker" not in err  # the killed worker is not restarted, nor logged
     before = _finished(out)
     assert 2 <= len(before) < 6
     stamps = {c: (out / "cases" / c / "metrics.json").stat().st_mtime_ns for c in before}
@@ -151,3 +152,58 @@ def test_cli_connects_to_an_existing_scheduler(tmp_path):
         with Client(cluster.scheduler_address) as client:
             assert len(client.scheduler_info()["workers"]) == 1
     assert len(list((tmp_path / "o" / "cases").glob("*/metrics.json"))) == 2
+
+
+def test_too_many_workers_are_refused_before_anything(tmp_path, capsys):
+    """``--workers 100000`` hung the driver (5 GB after 10 min, deaf to signals)."""
+    from fipy_granular.cli import main
+    from fipy_granular.errors import ParameterError
+    cap = 4 * (os.cpu_count() or 1)
+    with pytest.raises(ParameterError, match=rf"^workers = 100000: at most {cap} \(4 per core"):
+        sweep(SMALL, output=tmp_path / "sw", workers=100000, progress=False)
+    path = tmp_path / "s.toml"
+    path.write_text('[axes]\n"mixture.lam" = [4.0]\n')
+    assert main(["sweep", str(path), "--output", str(tmp_path / "o"), "--workers",
+                 str(cap + 1)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"workers = {cap + 1}: at most {cap}" in err
+    assert not (tmp_path / "sw").exists() and not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("address,why", [("not a url", "missing port number"),
+                                         ("tcp://127.0.0.1:1", "Timed out")])
+def test_a_scheduler_that_does_not_answer_is_one_line_and_writes_nothing(tmp_path, capsys,
+                                                                         address, why):
+    """A bad --scheduler gave a traceback (or 'error: : Timed out...') and left a sweep
+    directory with a summary of cases 'not run'."""
+    from fipy_granular.cli import main
+    path = tmp_path / "s.toml"
+    path.write_text('[axes]\n"mixture.lam" = [4.0]\n')
+    assert main(["sweep", str(path), "--output", str(tmp_path / "o"), "--scheduler",
+                 address]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"error: scheduler = '{address}': cannot "
+                                                    "connect (") and why in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_case_stopped_after_its_metrics_is_finished_not_counted_done(tmp_path):
+    """A case killed between its metrics.json and its checkpoint's mark of completion (its
+    pictures not drawn) was listed 'done, before' by the next run of the sweep and never
+    finished; it is resumed now, and its pictures drawn."""
+    from fipy_granular.io.checkpoint import load_checkpoint, save_checkpoint
+    raw = {"mixture": {"preset": "stratification"}, "silo": {"length": 20.0, "nx": 40},
+           "run": {"rise": 3.0, "frames": 2, "pictures": True, "vtk": False}}
+    out = tmp_path / "case"
+    first = run_case(raw, out)
+    assert first["status"] == "done" and not first.get("before")
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    meta["complete"] = False                   # as left by a kill before the mark
+    save_checkpoint(out / "checkpoint.npz", state, meta)
+    (out / "deposit.png").unlink()
+    again = run_case(raw, out)
+    assert again["status"] == "done" and not again.get("before")
+    assert (out / "deposit.png").is_file()
+    assert again["metrics"]["steps"] == first["metrics"]["steps"]
+    third = run_case(raw, out)                 # now complete: not run again
+    assert third["status"] == "done" and third["before"] is True

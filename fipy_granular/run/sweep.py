@@ -37,7 +37,7 @@ from ..errors import CheckpointError, ConfigError
 from ..io.jsonfile import read_json
 from ..geometries import GEOMETRIES, all_geometries, geometry_of
 from ..errors import quote
-from .sweep_control import CaseProgress, StopFlag, kill_workers
+from .sweep_control import CaseProgress, StopFlag, check_workers, connect, kill_workers
 
 #: most cases a sweep may have (checked before the cases are listed)
 MAX_CASES = 10000
@@ -246,7 +246,8 @@ def run_case(raw_cfg, directory):
                 metrics = read_json(done)
             except CheckpointError:
                 metrics = None
-            if isinstance(metrics, dict) and metrics.get("config_hash") == config_hash(cfg):
+            if (isinstance(metrics, dict) and metrics.get("config_hash") == config_hash(cfg)
+                    and _complete(out)):
                 return dict(status="done", metrics=metrics, error="", before=True)
         resume = (out / "checkpoint.npz").exists() and (out / "config.toml").exists()
         try:
@@ -262,6 +263,18 @@ def run_case(raw_cfg, directory):
         message = _error_line(exc)
         _record_error(out, message)
         return dict(status="failed", metrics=None, error=message)
+
+
+def _complete(out):
+    """Whether the case in ``out`` is marked complete (its checkpoint's mark, written after
+    its metrics and pictures): a case stopped between its metrics.json and that mark is
+    resumed, not counted done (its pictures were missing)."""
+    from .resume import resume_state
+    try:
+        _, _, meta = resume_state(None, out)
+    except Exception:  # noqa: BLE001 - unreadable: not complete
+        return False
+    return meta.get("complete") is True
 
 
 def _record_error(out, message):
@@ -349,6 +362,8 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
     progress : bool
         A progress bar (or log lines) over cases.
     """
+    if workers is not None:
+        workers = check_workers(workers)
     spec, resolved = _load(spec)  # every case resolved once: a bad one fails here, before any run
     ids = [config_hash(cfg)[:12] for cfg in resolved]
     # the resolved configs run (path geometries absolute)
@@ -359,20 +374,27 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
     # a re-run continues it (cases finished before are not run again), a second sweep on it
     # is refused
     mode = "resume" if directory_state(out) == "own" else "new"
-    with OutputDirectory(out, mode, kind="sweep"):
-        return _run_sweep(spec, cases, resolved, ids, out, client, workers, scheduler, progress)
+    OutputDirectory(out, mode, kind="sweep").check()  # refused before a scheduler is tried
+    own_client = None
+    if client is None and scheduler is not None:  # before the directory: nothing written
+        client = own_client = connect(scheduler)   # for an address that does not answer
+    try:
+        with OutputDirectory(out, mode, kind="sweep"):
+            return _run_sweep(spec, cases, resolved, ids, out, client, workers, progress)
+    finally:
+        if own_client is not None:
+            own_client.close()
 
 
-def _run_sweep(spec, cases, resolved, ids, out, client, workers, scheduler, progress):
+def _run_sweep(spec, cases, resolved, ids, out, client, workers, progress):
     (out / "cases").mkdir(exist_ok=True)
     from ..io.atomic import atomic_write_text
     atomic_write_text(out / "sweep.json", json.dumps(spec, indent=2, default=str))
     with StopFlag() as stop:
-        return _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress,
-                          stop, spec)
+        return _run_cases(cases, resolved, ids, out, client, workers, progress, stop, spec)
 
 
-def _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress, stop, spec):
+def _run_cases(cases, resolved, ids, out, client, workers, progress, stop, spec):
     import time
     from dask.distributed import Client, LocalCluster
     # what the summary needs is loaded now, not when a stop asks for the summary at once
@@ -384,15 +406,12 @@ def _run_cases(cases, resolved, ids, out, client, workers, scheduler, progress, 
     bar = CaseProgress(len(cases), enabled=progress)
     futures = {}
     try:
-        if client is None:
+        if client is None:  # a local cluster of at most one worker per case
             stop.check()
-            if scheduler is not None:
-                client = own_client = Client(scheduler)
-            else:
-                n = workers or os.cpu_count() or 1
-                own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
-                client = own_client = Client(own_cluster)
+            n = min(workers or os.cpu_count() or 1, max(len(cases), 1))
+            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+            client = own_client = Client(own_cluster)
         for k, ((_, raw), cid) in enumerate(zip(cases, ids)):
             stop.check()
             fut = client.submit(run_case, raw, str((out / "cases" / cid).resolve()),

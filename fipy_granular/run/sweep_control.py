@@ -3,7 +3,44 @@ its progress over cases (:func:`fipy_granular.run.sweep.sweep`)."""
 
 import os
 
-__all__ = ["StopFlag", "kill_workers", "CaseProgress"]
+from ..errors import ParameterError, check_count, quote
+
+__all__ = ["StopFlag", "kill_workers", "CaseProgress", "check_workers", "connect",
+           "WORKERS_PER_CORE"]
+
+#: most worker processes a sweep may start per core of the machine (more only thrash)
+WORKERS_PER_CORE = 4
+
+
+def check_workers(workers):
+    """``workers`` as an int in [1, :data:`WORKERS_PER_CORE` x the machine's cores], else a
+    one-line ParameterError (100,000 workers hung the driver, growing to 5 GB, deaf to
+    signals)."""
+    n = check_count("workers", workers, 1)
+    cores = os.cpu_count() or 1
+    if n > WORKERS_PER_CORE * cores:
+        raise ParameterError(f"workers = {n}: at most {WORKERS_PER_CORE * cores} "
+                             f"({WORKERS_PER_CORE} per core of this machine's {cores}; the "
+                             "default is one per core)")
+    return n
+
+
+def connect(scheduler, timeout=5):
+    """A ``dask.distributed.Client`` of the scheduler at ``scheduler``, or a one-line
+    ParameterError naming it (a bad address, none listening: ``timeout`` seconds); signals
+    meanwhile are a flag, raised as KeyboardInterrupt once the attempt is over."""
+    from dask.distributed import Client
+    with StopFlag() as stop:
+        try:
+            client = Client(scheduler, timeout=timeout)
+        except Exception as exc:  # noqa: BLE001 - any failure to connect is one line
+            text = " ".join(str(exc).split()) or type(exc).__name__
+            raise ParameterError(f"scheduler = {quote(scheduler)}: cannot connect "
+                                 f"({text[:200]})") from None
+        if stop.signum is not None:
+            client.close()
+            raise KeyboardInterrupt
+    return client
 
 
 class StopFlag:
@@ -41,10 +78,19 @@ def kill_workers(cluster):
     """End this driver's own worker processes at once: a worker busy in a case cannot answer
     a graceful close, which then waits 4 s before killing it (distributed's Nanny.kill).  The
     case killed keeps its last checkpoint; a re-run resumes it."""
+    import logging
     import signal
+    try:  # a nanny whose worker dies "closing gracefully" closes, not restarts it
+        from distributed.core import Status
+        gracefully = Status.closing_gracefully
+    except (ImportError, AttributeError):
+        gracefully = None
+    logging.getLogger("distributed.nanny").setLevel(logging.ERROR)  # no "Restarting worker"
     for nanny in list(getattr(cluster, "workers", {}).values()):
         pid = getattr(getattr(getattr(nanny, "process", None), "process", None), "pid", None)
         if pid:
+            if gracefully is not None and hasattr(nanny, "status"):
+                nanny.status = gracefully
             try:
                 os.kill(pid, signal.SIGKILL)
             except (ProcessLookupError, PermissionError):
