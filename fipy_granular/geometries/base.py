@@ -298,8 +298,15 @@ def rise_rate(frame_means, t_end):
     tail = [(t, h) for t, h in frame_means if t >= 0.75 * t_end]
     if len(tail) >= 2:
         ts, hs = np.array(tail, dtype=float).T
-        if np.ptp(ts) > 0:
-            return float(np.polyfit(ts, hs, 1)[0]), ts
+        span = float(np.ptp(ts))
+        if span > 0:
+            if 1e-100 < span and float(np.max(np.abs(ts))) < 1e100:
+                slope = float(np.polyfit(ts, hs, 1)[0])
+            else:  # times whose squares under- or overflow (run.duration = 1e-300): LAPACK
+                # failed on them; fitted on the times scaled to [0, 1]
+                with np.errstate(all="ignore"):
+                    slope = float(np.polyfit((ts - ts[0]) / span, hs, 1)[0]) / span
+            return (slope if math.isfinite(slope) else math.nan), ts
     return math.nan, None
 
 

@@ -403,6 +403,8 @@ def series_for(writers, output, overwrite=False):
     The directory is marked and its lock is held while the model keeps the
     series (a CLI run or another model is refused there meanwhile).
     """
+    from ..errors import check_flag
+    overwrite = check_flag("overwrite", overwrite)  # "no" replaced an earlier run
     key = str(Path(output).resolve())
     if key not in writers:
         from ..errors import OutputError

@@ -25,9 +25,11 @@ def run_to(model, until, every=None, write=None, progress=None, on_frame=None):
     if until < model.t:
         raise ParameterError(f"until = {quote(until)}: before the current time {model.t:g}")
     mixture = getattr(model, "mixture", None)
-    if until > model.t and mixture is not None:
+    if mixture is not None:  # nothing to run (until = t) is refused as run.duration = 0 is
         DURATION.check("until", until - model.t, mixture, shown=until,
                        what=f"the time from t = {model.t:g} ")
+    elif until == model.t:
+        return model
     if every is None:
         every = until / 20
     elif _is_bool(every) or not (check_finite("every", every) > 0):

@@ -284,14 +284,14 @@ def estimate(cfg, fill):
     W_out = np.maximum(W[:-1], 0) + np.maximum(-W[1:], 0)
     per_cell = float(np.max(np.maximum(np.maximum(U_in, U_out),
                                        np.maximum(W_in, W_out)) / vol))
-    out["steps"] = int(math.ceil(p["until"] * per_cell / r["cfl"]))
+    out["steps"] = _whole_steps(cfg, p["until"] * per_cell / r["cfl"])
     if c["surface_flow"]:  # the surface flow's step (surface.surface_dt) where grains roll:
         # its outflow limit (one outflow face). The advection's steps do not grow at a low
         # rate, the surface flow's do (as 1/Q); measured 0.7-1.2 of the steps taken
         from ...numerics.stepping import slab_fast_limit
         from .surface import FAST_CFL, FAST_UPHILL
         dt = slab_fast_limit(dx, fill.v / (fill.gamma * d), 1.0, FAST_CFL, FAST_UPHILL, 1, 0.0)
-        out["steps"] = max(out["steps"], int(math.ceil(p["until"] / dt)))
+        out["steps"] = max(out["steps"], _whole_steps(cfg, p["until"] / dt))
     out["checkpoint_bytes"] = (2 * 8 * fill.nx * fill.ny + 2 * 8 * fill.nx
                                + 4 * 8 * (RECORDS + 1) + 4096)
     if not is_combined(cfg):  # its own copy of its fill (fill.npz: two volumes, the floor)
@@ -330,3 +330,18 @@ def build(cfg, fill, start=0.0):
                       outlet_x=p["outlet_x"] * d, cfl=r["cfl"], records=RECORDS,
                       grain_size=d, gamma=gamma, start=start, **surface_options(c, fill))
     return model, dict(until=start + p["until"] / gamma, grain_size=d, gamma=gamma)
+
+
+def _whole_steps(cfg, steps):
+    """``ceil(steps)``, or a one-line ConfigError where the estimate is not finite (a rate so
+    small, ``rate = 1e-320``, that the discharge would never end: an OverflowError before),
+    naming the key that sets its length."""
+    if math.isfinite(steps):
+        return int(math.ceil(steps))
+    c, r = cfg["discharge"], cfg["run"]
+    key = ("run.duration" if r.get("duration") is not None else
+           "discharge.rate" if c.get("rate") is not None else "run.fraction")
+    section, field = key.split(".")
+    raise ConfigError(f"{key} = {quote(cfg[section][field])}: the discharge would take "
+                      f"{steps:g} time steps (more than the limit of {LIMITS['steps']:.3g})")
+

@@ -306,12 +306,17 @@ def _check_steps(cfg, area):
             blame.append((f"run.{name}", total / steps(**{name: max(r[name], defaults[name])})))
     leads, clause = shear_blame(cfg, total, LIMITS["steps"],
                                 lambda alt: steps(shear=_shear(alt)))
-    key = "flow.shear_rate" if leads else max(blame, key=lambda kv: kv[1])[0]
+    # a factor inf / inf (a step key of 1e-320 makes every estimate infinite) is no lead
+    key = "flow.shear_rate" if leads else max(
+        blame, key=lambda kv: -1.0 if math.isnan(kv[1]) else kv[1])[0]
     section, field = key.split(".")
+    advice = (f"raise {key}" if section == "run" and field in ("cfl", "gamma_dt", "fast_cfl",
+                                                               "fast_uphill") else
+              f"lower {'flow.shear_rate, ' if clause else ''}run.rise or run.duration, or "
+              "coarsen silo.nx")
     raise ConfigError(f"{key} = {quote(cfg[section][field])}: the run would take about "
                       f"{total:.3g} time steps, more than the limit of {LIMITS['steps']:.3g} "
-                      f"(lower {'flow.shear_rate, ' if clause else ''}run.rise or "
-                      f"run.duration, or coarsen silo.nx){clause}")
+                      f"({advice}){clause}")
 
 
 def _check_memory(cfg, ny, ny_key, lower=False):

@@ -1,0 +1,90 @@
+"""The stranger's probe of this session (issue 18, "expect to be probed"), the lead's share:
+a denormal discharge rate, a run of 1e-300 / gamma, ``run(until=0)``, ``overwrite="no"`` and
+a step key of 1e-320.  Each gave a traceback, a wrong answer or the wrong key."""
+
+import json
+import math
+
+import pytest
+
+import fipy_granular as fg
+from fipy_granular.cli import main
+from fipy_granular.config.api import resolve
+from fipy_granular.errors import ConfigError, ParameterError
+from fipy_granular.geometries.base import rise_rate
+from fipy_granular.run.job import run_job
+
+
+@pytest.fixture(scope="module")
+def fill(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fill") / "run"
+    run_job({"silo": {"length": 20.0, "nx": 40}, "run": {"rise": 3.0, "frames": 2,
+                                                         "vtk": False, "pictures": False}},
+            output=out, quiet=True)
+    return out
+
+
+@pytest.mark.parametrize("dry", [True, False])
+def test_a_denormal_discharge_rate_is_one_line(fill, tmp_path, capsys, dry):
+    """``--rate 1e-320``: OverflowError (ceil of an infinite step count) before."""
+    argv = ["discharge", str(fill), "-o", str(tmp_path / "d"), "--rate", "1e-320"]
+    assert main(argv + (["--dry-run"] if dry else [])) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(
+        "error: discharge.rate = 1e-320: the discharge would take inf time steps"), err
+    assert not (tmp_path / "d").exists()
+
+
+def test_a_run_of_1e_300_over_gamma_finishes_and_measures_no_rise_rate_nonsense(tmp_path):
+    """The rise rate's fit of times 1e-300 apart raised LinAlgError (SVD did not converge)
+    at the end of the run, and again at every --resume."""
+    metrics = run_job({"silo": {"length": 20.0, "nx": 40},
+                       "run": {"duration": 1e-300, "frames": 4, "vtk": False,
+                               "pictures": False}}, output=tmp_path / "o", quiet=True)
+    assert metrics["steps"] > 0
+    measured = metrics["rise_rate"]["measured"]
+    assert measured is None or math.isfinite(measured)
+    json.loads((tmp_path / "o" / "metrics.json").read_text())
+    # the fit itself: a straight line rising 2 per 1e-300 of time, slope 2e300
+    slope, _ = rise_rate([(k * 1e-300, 2.0 * k) for k in range(5)], 4e-300)
+    assert slope == pytest.approx(2e300, rel=1e-12)
+    # ordinary times: the fit as before, bit for bit (np.polyfit on the times)
+    import numpy as np
+    pts = [(10.0 * k, 0.3 * k + 0.01 * k * k) for k in range(8)]
+    tail = np.array([p for p in pts if p[0] >= 0.75 * 70.0]).T
+    assert rise_rate(pts, 70.0)[0] == float(np.polyfit(tail[0], tail[1], 1)[0])
+
+
+@pytest.mark.parametrize("build", [
+    lambda: fg.Silo(fg.presets.stratification(), 20.0),
+    lambda: fg.CylindricalSilo(fg.presets.stratification(), 10.0),
+    lambda: fg.Drum(fg.presets.stratification(), 10.0)], ids=["silo", "cylinder", "drum"])
+def test_run_until_the_current_time_is_refused_as_a_duration_of_zero(build):
+    """``run(until=0.0)`` at t = 0 raised ZeroDivisionError in frame_times; the configs
+    refuse ``run.duration = 0``."""
+    with pytest.raises(ParameterError, match=r"^until = 0\.0: the time from t = 0 must lie "
+                                             r"in \(0, 1e\+10\]"):
+        build().run(until=0.0)
+
+
+def test_overwrite_takes_true_or_false_only(tmp_path):
+    """``overwrite="no"`` replaced an earlier run (a non-empty string is true)."""
+    mix = fg.presets.stratification()
+    out = tmp_path / "o1"
+    fg.Silo(mix, 20.0, nx=40).run(until=2.0, output=out, every=1.0)
+    before = sorted(p.name for p in out.iterdir())
+    stamp = (out / "deposit.pvd").stat().st_mtime_ns
+    with pytest.raises(ParameterError, match=r"^overwrite = 'no': must be True or False$"):
+        fg.Silo(mix, 20.0, nx=40).run(until=2.0, output=out, every=1.0, overwrite="no")
+    assert sorted(p.name for p in out.iterdir()) == before
+    assert (out / "deposit.pvd").stat().st_mtime_ns == stamp
+
+
+@pytest.mark.parametrize("key,extra", [("fast_cfl", {}), ("fast_uphill", {}),
+                                       ("cfl", {"stepping": "reference"}),
+                                       ("gamma_dt", {"stepping": "reference"})])
+def test_a_step_key_that_makes_the_steps_infinite_is_the_one_named(key, extra):
+    """``run.fast_cfl = 1e-320`` was blamed on run.rise (every factor inf / inf = NaN)."""
+    with pytest.raises(ConfigError, match=rf"^run\.{key} = 1e-320: the run would take about "
+                                          rf"inf time steps, .* \(raise run\.{key}\)$"):
+        resolve({"run": {key: 1e-320, **extra}})
