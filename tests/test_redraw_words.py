@@ -52,3 +52,15 @@ def test_redraw_of_a_run_in_use_says_wait(tmp_path, capsys):
     finally:
         holder.kill()
         holder.wait()
+
+
+def test_redraw_of_a_sweep_directory_says_what_it_holds(tmp_path, capsys):
+    """A sweep's directory: 'holds a fipy-granular 'sweep', not a run' (it added 'choose
+    another --output')."""
+    from fipy_granular.io.outdir import OutputDirectory
+    out = tmp_path / "sw"
+    with OutputDirectory(out, "new", kind="sweep"):
+        (out / "summary.csv").write_text("case\n")
+    assert cli.main(["redraw", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: output '{out}': holds a fipy-granular 'sweep', not a run\n"

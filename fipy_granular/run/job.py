@@ -336,8 +336,9 @@ def redraw(directory, quiet=True, stream=None):
     try:
         directory = OutputDirectory(out, "resume", kind="run")
         directory.__enter__()
-    except OutputError as exc:  # in use by a live run
-        raise OutputError(str(exc).replace(" or choose another --output", "")) from None
+    except OutputError as exc:  # in use by a live run, or another kind's (a sweep)
+        raise OutputError(str(exc).replace(" or choose another --output", "")
+                          .replace("; choose another --output", "")) from None
     try:
         cfg, state, meta = resume_state(None, out)
         if meta.get("complete") is not True:
