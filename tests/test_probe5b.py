@@ -31,7 +31,7 @@ def test_a_denormal_discharge_rate_is_one_line(fill, tmp_path, capsys, dry):
     assert main(argv + (["--dry-run"] if dry else [])) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(
-        "error: discharge.rate = 1e-320: the discharge would take inf time steps"), err
+        "error: discharge.rate = 1e-320: the run would take inf time steps"), err
     assert not (tmp_path / "d").exists()
 
 
@@ -88,3 +88,17 @@ def test_a_step_key_that_makes_the_steps_infinite_is_the_one_named(key, extra):
     with pytest.raises(ConfigError, match=rf"^run\.{key} = 1e-320: the run would take about "
                                           rf"inf time steps, .* \(raise run\.{key}\)$"):
         resolve({"run": {key: 1e-320, **extra}})
+
+
+@pytest.mark.parametrize("raw,key", [
+    ({"cylinder": {"radius": 20.0}, "run": {"fast_cfl": 1e-320}}, "run.fast_cfl"),
+    ({"drum": {"radius": 20.0}, "run": {"cfl": 1e-320}}, "run.cfl"),
+    ({"drum": {"radius": 20.0}, "run": {"stepping": "fast", "fast_uphill": 1e-320}},
+     "run.fast_uphill")])
+def test_the_cylinder_and_drum_name_an_infinite_estimates_step_key(raw, key):
+    """An OverflowError (ceil of inf) in their estimates before
+    (:func:`fipy_granular.config.run.whole_steps`, one rule with the discharge's)."""
+    with pytest.raises(ConfigError, match=rf"^{key.replace('.', '[.]')} = 1e-320: the run "
+                                          r"would take inf time steps, more than the limit "
+                                          r"of 2e\+09; raise it$"):
+        resolve(raw)

@@ -84,6 +84,27 @@ def stepping_notes(cfg, defaults=None):
             f"{own}"]
 
 
+def whole_steps(cfg, steps, fallback, defaults=None):
+    """``ceil(steps)`` of a config's estimate, or a one-line ConfigError where it is not
+    finite (``run.fast_cfl = 1e-320``: an OverflowError before): naming the key of the
+    stepping the config uses that lies furthest below its default (``defaults`` overrides
+    :data:`RUN`'s), else ``fallback`` (the key that sets the run's length)."""
+    import math
+    if math.isfinite(steps):
+        return int(math.ceil(steps))
+    r = cfg.get("run") or {}
+    defaults = {**{k: RUN[k][1] for keys in STEPPING_KEYS.values() for k in keys},
+                **(defaults or {})}
+    own = STEPPING_KEYS.get(r.get("stepping") or "reference", ())
+    low = sorted((r[k] / defaults[k], k) for k in own
+                 if isinstance(r.get(k), float) and r[k] / defaults[k] < 1e-6)
+    key = f"run.{low[0][1]}" if low else fallback
+    section, field = key.split(".")
+    advice = "raise it" if low else "shorten the run"
+    raise ConfigError(f"{key} = {shown(cfg[section][field])}: the run would take {steps:g} "
+                      f"time steps, more than the limit of {LIMITS['steps']:.3g}; {advice}")
+
+
 def run_keys(*names, **changed):
     """The entries of :data:`RUN` named (in that order), with ``changed`` ones replaced."""
     out = {k: RUN[k] for k in names}

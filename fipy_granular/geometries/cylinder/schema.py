@@ -17,7 +17,7 @@ from ...config.floors import floor_points, geometry_floor, geometry_source
 from ...config.flow import (FLOW, cell_state_names, check_flow, check_step_limit,
                             flow_from_config, nominal_fastest)
 from ...config.mixture import MIXTURE, mixture_from_config
-from ...config.run import RUN, check_run
+from ...config.run import RUN, check_run, whole_steps
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.rings import ring_geometry
 from ...numerics.state import default_cells, default_rows, fill_height, heap_line
@@ -94,7 +94,8 @@ def estimate(cfg):
     fastest = nominal_fastest(cfg)
     dt = (estimate_dt_rings(c["spout_radius"], dr, R_s, r, cos2, fastest) if shear is None
           else estimate_dt_rings_flow(c["spout_radius"], dr, R_s, r, cos2, shear, fastest))
-    out["steps"] = int(math.ceil(p["duration"] / dt))
+    out["steps"] = whole_steps(cfg, p["duration"] / dt, "run.duration"
+                               if cfg["run"]["duration"] is not None else "run.rise")
     if r["vtk"] and r.get("view3d", True):  # silo3d.vtu, uncompressed: an upper bound
         out["view3d_bytes"] = view3d_bytes(c["nr"], c["nz"])
         out["disk_bytes"] += out["view3d_bytes"]

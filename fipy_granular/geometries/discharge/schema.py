@@ -11,11 +11,10 @@ the :class:`~.model.Discharge`.
 """
 
 import copy
-import math
 
 from ...config.base import LIMITS, available_memory, check_all, column_sizes, gb
 from ...config.mixture import MIXTURE
-from ...config.run import COORDINATES, run_keys
+from ...config.run import COORDINATES, run_keys, whole_steps
 from ...errors import ConfigError, ParameterError, quote
 from .axisymmetric import BEVERLOO_C_3D, beverloo_rate_3d
 from .kinematic import (BEVERLOO_C, BEVERLOO_K, KINEMATIC_B, beverloo_rate, bottom_rows,
@@ -333,15 +332,9 @@ def build(cfg, fill, start=0.0):
 
 
 def _whole_steps(cfg, steps):
-    """``ceil(steps)``, or a one-line ConfigError where the estimate is not finite (a rate so
-    small, ``rate = 1e-320``, that the discharge would never end: an OverflowError before),
-    naming the key that sets its length."""
-    if math.isfinite(steps):
-        return int(math.ceil(steps))
+    """``ceil(steps)``, or the configs' one-line refusal of an infinite estimate (a rate so
+    small, ``rate = 1e-320``, that the discharge would never end: an OverflowError before)
+    naming the key that sets its length (:func:`~fipy_granular.config.run.whole_steps`)."""
     c, r = cfg["discharge"], cfg["run"]
-    key = ("run.duration" if r.get("duration") is not None else
-           "discharge.rate" if c.get("rate") is not None else "run.fraction")
-    section, field = key.split(".")
-    raise ConfigError(f"{key} = {quote(cfg[section][field])}: the discharge would take "
-                      f"{steps:g} time steps (more than the limit of {LIMITS['steps']:.3g})")
-
+    return whole_steps(cfg, steps, "run.duration" if r.get("duration") is not None else
+                       "discharge.rate" if c.get("rate") is not None else "run.fraction")

@@ -13,7 +13,7 @@ from ...config.base import DURATION, SURFACE_LAYER, check_memory
 from ...config.flow import (FLOW, cell_state_names, check_flow, check_step_limit,
                             flow_from_config)
 from ...config.mixture import MIXTURE, mixture_from_config
-from ...config.run import check_run, run_keys
+from ...config.run import check_run, run_keys, whole_steps
 from ...errors import ConfigError, ParameterError, quote
 from ...numerics.stepping import DRUM_FAST_UPHILL, estimate_dt_drum, estimate_dt_drum_flow
 from ...physics.flow import FlowLaw
@@ -103,7 +103,9 @@ def estimate(cfg):
                                    law.shear_rate)
     else:
         dt = estimate_dt_drum(ds, d["omega"], d["radius"], out["n_phi"], r)
-    out["steps"] = int(math.ceil(duration(cfg) / dt))
+    out["steps"] = whole_steps(cfg, duration(cfg) / dt, "run.duration"
+                               if cfg["run"].get("duration") is not None else "run.rotations",
+                               {"fast_uphill": STEPPING["fast_uphill"]})
     return out
 
 
