@@ -97,6 +97,7 @@ def _parser():
     s.add_argument("--json", action="store_true",
                    help="print the profile as one JSON object (default: a short summary)")
     s.add_argument("--plot", metavar="FILE.png", default=None, help="draw the profiles")
+    s.add_argument("--overwrite", action="store_true", help="replace an existing --plot file")
     return p
 
 
@@ -140,13 +141,7 @@ def _cmd_run(args):
         previous = None
     try:
         if not args.quiet:
-            mb = result["mass_balance"]
-            print(f"done: {result['steps']} steps in {result['elapsed_s']:.1f} s "
-                  f"({result['wall_time_s']:.1f} s computing); mass residual "
-                  f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
-                  f"{_kind_text(output, result)}; output in {output}")
-            for note in result.get("notes", []):
-                print(f"note: {note}")
+            _report_done(output, result)
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
@@ -192,28 +187,42 @@ def _cmd_geometry(args, command):
         print(_stopped_early(out, again), file=sys.stderr)
         return 130
     if not args.quiet:
-        mb = result["mass_balance"]
-        print(f"done: {result['steps']} steps in {result['elapsed_s']:.1f} s "
-              f"({result['wall_time_s']:.1f} s computing); mass residual "
-              f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
-              f"{_kind_text(out, result)}; output in {out}")
-        for note in result.get("notes", []):
-            print(f"note: {note}")
+        _report_done(out, result)
     return 0
 
 
-def _kind_text(output, result):
-    """The kind's closing words (the silo: the one layer measurement, with its window)."""
+def _report_done(output, result):
+    """The lines of a run finished in ``output``: steps, times, mass residual, the kind's
+    closing words (the silo: the one layer measurement, with its window), the notes."""
     from .config.api import load
     from .geometries import geometry_of
-    return geometry_of(load(Path(output) / "config.toml")).done_text(result)
+    mb = result["mass_balance"]
+    print(f"done: {result['steps']} steps in {result['elapsed_s']:.1f} s "
+          f"({result['wall_time_s']:.1f} s computing); mass residual "
+          f"{max(abs(v['relative_residual']) for v in mb.values()):.1e}; "
+          f"{geometry_of(load(Path(output) / 'config.toml')).done_text(result)}; "
+          f"output in {output}")
+    for note in result.get("notes", []):
+        print(f"note: {note}")
+
+
+def _check_target(name, path, overwrite):
+    """Refuse, in one line, a file to write that exists and is not a regular file (after
+    links: a device, pipe, socket or directory; the config reader's words), or that exists
+    without --overwrite.  The writes are atomic: a link is replaced, its target kept."""
+    where = f"{name} = {path!r}"
+    if not path or os.path.isdir(path):
+        raise _BadInput(f"{where}: {'is a directory' if path else 'empty'}; give a file name")
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise _BadInput(f"{where}: not a regular file (a device, pipe or socket)")
+    if os.path.lexists(path) and not overwrite:
+        raise _BadInput(f"{where}: exists; give --overwrite to replace it")
 
 
 def _cmd_init(args):
     from .config.api import example_toml
     path = Path(args.file)
-    if path.exists() and not args.overwrite:
-        raise _BadInput(f"file = {str(path)!r}: exists; give --overwrite to replace it")
+    _check_target("file", args.file, args.overwrite)
     from .io.atomic import atomic_write_text
     atomic_write_text(path, example_toml(args.kind))
     print(f"wrote {path}")
@@ -311,7 +320,8 @@ def _cmd_steady(args):
     if not LENGTH.holds(args.length):
         raise _BadInput(f"--length = {args.length!r}: {LENGTH.text()}")
     length = args.length * mix.grain_size
-    if args.plot:
+    if args.plot is not None:
+        _check_target("--plot", args.plot, args.overwrite)
         parent = Path(args.plot).resolve().parent
         if not parent.is_dir():
             raise _BadInput(f"--plot = {args.plot!r}: the directory {str(parent)!r} does not exist")
@@ -320,9 +330,15 @@ def _cmd_steady(args):
                             ".jpg)")
     prof = steady_fill(mix, length, args.feed_fraction, exact=not args.leading_order,
                        points=args.points, flux=flux * mix.v * mix.grain_size)
-    if args.plot:
+    if args.plot:  # drawn in memory in its suffix's format, then written atomically
+        import io
+        import matplotlib
         from .geometries.pictures import steady_figure
-        steady_figure(prof, args.plot)
+        from .io.atomic import atomic_write_bytes
+        buffer = io.BytesIO()
+        with matplotlib.rc_context({"savefig.format": Path(args.plot).suffix.lower()[1:]}):
+            steady_figure(prof, buffer)
+        atomic_write_bytes(args.plot, buffer.getvalue())
         print(f"wrote {args.plot}")
     if args.json:
         print(json.dumps(prof.to_dict()))
@@ -430,6 +446,9 @@ def _main(argv):
                          SimulationError, WriteError)
     try:
         args = _parser().parse_args(argv)
+        for name in ("output", "resume"):  # every command's -o (run's --resume DIR too)
+            if getattr(args, name, None) == "":
+                raise _BadInput(f"--{name} = '': empty; give a directory")
         command = {"run": _cmd_run, "init": _cmd_init, "presets": _cmd_presets,
                    "info": _cmd_info, "steady": _cmd_steady, "sweep": _cmd_sweep,
                    "redraw": _cmd_redraw,

@@ -192,15 +192,24 @@ def suggest(word, options):
 
 def shown(value):
     """A config value as a message shows it: in TOML's spelling where Python's differs
-    (``true``/``false``, also inside lists), else :func:`~fipy_granular.errors.quote`."""
+    (``true``/``false``; dates and times as TOML writes them, ``1979-05-27``,
+    ``07:32:00``, ``1979-05-27T07:32:00+00:00``; also inside lists), else
+    :func:`~fipy_granular.errors.quote`."""
+    import datetime
+
+    def differs(v):
+        return isinstance(v, (bool, datetime.date, datetime.time))
+
     def toml(v):
         if isinstance(v, bool):
             return "true" if v else "false"
+        if isinstance(v, (datetime.date, datetime.time)):  # a datetime is a date too
+            return v.isoformat()
         if isinstance(v, list):
             return "[" + ", ".join(toml(x) for x in v) + "]"
         return repr(v)
-    if isinstance(value, bool) or (isinstance(value, list) and len(value) <= 100
-                                   and any(isinstance(v, bool) for v in value)):
+    if differs(value) or (isinstance(value, list) and len(value) <= 100
+                          and any(differs(v) for v in value)):
         return quote(_Shown(toml(value)))
     return quote(value)
 

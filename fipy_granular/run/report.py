@@ -7,7 +7,7 @@ from pathlib import Path
 from ..config.api import load, resolve
 from ..config.physical import physical_values
 from ..config.units import record_of
-from ..errors import CheckpointError, ConfigError
+from ..errors import CheckpointError, ConfigError, quote
 from ..geometries import geometry_of
 from ..geometries.base import fmt
 from ..io.checkpoint import load_checkpoint
@@ -89,6 +89,10 @@ def time_sample(model, until, seconds=0.3):
 def summarise(directory):
     """Lines describing an output directory (for ``fipy-granular info``), units with numbers."""
     out = Path(directory)
+    if not out.exists():  # a dangling link too
+        raise ConfigError(f"directory = {quote(str(out))}: does not exist")
+    if not out.is_dir():
+        raise ConfigError(f"directory = {quote(str(out))}: not a directory")
     if (read_marker(out) or {}).get("kind") == "sweep":
         return _sweep_lines(out)
     if not (out / "config.toml").is_file():

@@ -66,7 +66,7 @@ import numpy as np
 
 from ..._jit import njit
 from ...config.base import FEED3D, HEIGHT, LENGTH, MIN_FEED3D, ROWS, SLOPE_CELLS, SURFACE_LAYER
-from ...errors import ParameterError, check_finite, check_flag, check_positive, quote
+from ...errors import ParameterError, check_flag, check_positive, quote
 from ...numerics import rings as ck
 from ...numerics import rings_flow as rf
 from ...numerics.deposit import Deposit, exchange_all, surface_composition
@@ -77,7 +77,7 @@ from ...numerics.stepping import (BROKEN, FULL, OK, PAUSED, THETA_MAX, check_ref
 from ...physics.flow import flow_law
 from ...physics.mixture import Mixture
 from . import flow as cf
-from .sizes import check_section_memory, default_height
+from .sizes import check_fill, check_section_memory, default_height
 
 __all__ = ["CylindricalSilo", "CylindricalDeposit", "fill_duration_cylindrical"]
 
@@ -258,15 +258,10 @@ def fill_duration_cylindrical(mixture, radius, rise, feed, spout_radius=None):
     The cone at the mean repose angle ``(theta11 + theta22) / 2`` rising from
     the foot of the wall to the spout holds ``2 pi tan(theta) (r_w^3/6 - r_w
     r_s^2/2 + r_s^3/3)``; add ``rise pi (r_w^2 - r_s^2)`` and divide by ``Q_1 +
-    Q_2``.  Approximate (the real heap is not straight); for an empty flat silo.
+    Q_2``.  Approximate (the real heap is not straight); for an empty flat silo.  The
+    arguments are checked as ``fg.CylindricalSilo`` checks them (:func:`.sizes.check_fill`).
     """
-    rw = check_positive("radius", radius)
-    rise = check_finite("rise", rise)
-    rs = 2.0 * mixture.grain_size if spout_radius is None else \
-        check_positive("spout_radius", spout_radius)
-    Q = sum(float(q) for q in feed)
-    if not Q > 0:
-        raise ParameterError(f"feed = {quote(feed)}: Q1 + Q2 must be > 0")
+    rw, rise, rs, Q = check_fill(mixture, radius, rise, feed, spout_radius)
     t11, t22, _, _ = mixture.angles
     cone = 2 * math.pi * math.tan(0.5 * (t11 + t22)) * (rw**3 / 6 - rw * rs**2 / 2 + rs**3 / 3)
     return (cone + rise * math.pi * (rw - rs) * (rw + rs)) / Q

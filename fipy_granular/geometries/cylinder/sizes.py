@@ -1,17 +1,52 @@
 """The default size of a cylinder's deposit section for ``fg.CylindricalSilo`` without
 ``height`` or ``nz``: the configs' rule (:func:`~fipy_granular.numerics.state.fill_height`,
-:func:`~fipy_granular.numerics.state.default_rows`), in the mixture's units; and the
-memory check naming the argument that sets the finer direction."""
+:func:`~fipy_granular.numerics.state.default_rows`), in the mixture's units; the
+memory check naming the argument that sets the finer direction; and the checks of
+``fg.fill_duration_cylindrical``'s arguments (:func:`check_fill`)."""
 
 import math
 
 import numpy as np
 
-from ...config.base import LIMITS, check_memory, column_sizes
+from ...config.base import (FEED3D, LENGTH, LIMITS, MIN_FEED3D, Range, check_memory,
+                            column_sizes)
 from ...config.run import DEFAULT_RISE
+from ...errors import ParameterError, check_positive, quote
 from ...numerics.state import fill_height, heap_line
+from ...physics.mixture import Mixture
 
-__all__ = ["default_height", "check_section_memory", "margin"]
+__all__ = ["default_height", "check_section_memory", "margin", "check_fill", "RISE"]
+
+#: the range of a rise (grain sizes): the configs' ``run.rise`` rule (> 0, at most
+#: ``LIMITS["rise"]``; geometries/cylinder/schema.py), for :func:`check_fill`
+RISE = Range(0, LIMITS["rise"], "grain sizes", "length", low_open=True)
+
+
+def check_fill(mixture, radius, rise, feed, spout_radius=None):
+    """``(r_w, rise, r_s, Q1 + Q2)`` of ``fg.fill_duration_cylindrical``'s arguments, checked
+    as ``fg.CylindricalSilo`` checks them (the configs' ranges, :class:`~fipy_granular.
+    config.base.Range`, in the mixture's units): the radius in :data:`~fipy_granular.config.
+    base.LENGTH`, the spout (default 2 d) > 0 and inside it, each of ``(Q1, Q2)`` in
+    :data:`~fipy_granular.config.base.FEED3D` and their sum in ``MIN_FEED3D``; the rise as a
+    config's ``run.rise`` (:data:`RISE`).  A one-line :class:`ParameterError` naming the
+    argument."""
+    if not isinstance(mixture, Mixture):
+        raise ParameterError(f"mixture = {quote(mixture)}: must be a fipy_granular.Mixture")
+    rw = LENGTH.check("radius", radius, mixture)
+    rs = (2.0 * mixture.grain_size if spout_radius is None
+          else check_positive("spout_radius", spout_radius))
+    if rs >= rw:
+        given = quote(spout_radius) if spout_radius is not None else f"{rs:g} (the default, 2 d)"
+        raise ParameterError(f"spout_radius = {given}: must be smaller than radius = {rw:g}")
+    rise = RISE.check("rise", rise, mixture)
+    try:
+        Q1, Q2 = feed
+    except (TypeError, ValueError):
+        raise ParameterError(f"feed = {quote(feed)}: must be a pair (Q1, Q2)") from None
+    Q1, Q2 = (FEED3D.check(name, val, mixture) for name, val in (("feed Q1", Q1),
+                                                                 ("feed Q2", Q2)))
+    MIN_FEED3D.check("feed", Q1 + Q2, mixture, shown=feed, what=f"Q1 + Q2 = {Q1 + Q2:.3g} ")
+    return rw, rise, rs, Q1 + Q2
 
 
 

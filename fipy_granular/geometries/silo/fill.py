@@ -4,13 +4,19 @@ import math
 
 import numpy as np
 
-from ...config.base import check_memory, column_sizes, columns_lead
+from ...config.base import (LENGTH, LIMITS, Range, check_feed_rates, check_memory, column_sizes,
+                            columns_lead)
 from ...config.run import DEFAULT_RISE
-from ...errors import ParameterError, check_finite, check_positive
+from ...errors import ParameterError, check_count, quote
 from ...numerics.state import area_to_heap, fill_height, heap_line
+from ...physics.feed import as_schedule
+from ...physics.mixture import Mixture
 
-__all__ = ["fill_duration", "default_height", "check_deposit_memory"]
+__all__ = ["fill_duration", "default_height", "check_deposit_memory", "RISE"]
 
+#: the range of a rise (grain sizes): the configs' ``run.rise`` rule (> 0, at most
+#: ``LIMITS["rise"]``; geometries/silo/schema.py), for :func:`fill_duration`
+RISE = Range(0, LIMITS["rise"], "grain sizes", "length", low_open=True)
 
 
 def default_height(mixture, length, x, floor, initial, schedule, rise=None):
@@ -48,10 +54,12 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     ----------
     mixture : Mixture
     length, rise : float
-        Width L of the silo and the rise wanted (lengths).
+        Width L of the silo and the rise wanted (lengths): L in ``fg.Silo``'s range
+        (1 to 1e6 grain sizes), the rise as a config's ``run.rise`` (> 0, at most 1e6 d).
     feed : (float, float) or schedule
         Influx ``(J_1, J_2)``, or a schedule of :mod:`fipy_granular.physics.feed`
-        (the time it takes to pour the area, :meth:`time_to_pour`).
+        (the time it takes to pour the area, :meth:`time_to_pour`); checked as
+        ``fg.Silo`` checks its feed (:func:`~fipy_granular.config.base.check_feed_rates`).
     floor, initial : callable or array_like, optional
         Floor height and initial surface as functions of x (or values on
         ``nx`` equal cells); default a flat empty silo.
@@ -63,12 +71,16 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     float
         The duration (time).
     """
-    length = check_positive("length", length)
-    rise = check_finite("rise", rise)
-    schedule = feed if hasattr(feed, "time_to_pour") else None
-    J = sum(float(j) for j in (feed.mean() if schedule is not None else feed))
-    if not J > 0:
-        raise ParameterError(f"feed = {feed!r}: J1 + J2 must be > 0")
+    if not isinstance(mixture, Mixture):
+        raise ParameterError(f"mixture = {quote(mixture)}: must be a fipy_granular.Mixture")
+    # the ranges fg.Silo and the configs check (config/base.py: Range), in grain sizes d
+    length = LENGTH.check("length", length, mixture)
+    rise = RISE.check("rise", rise, mixture)
+    schedule = check_feed_rates(feed, as_schedule(feed), mixture)
+    J = sum(float(j) for j in schedule.mean())
+    if not hasattr(feed, "time_to_pour") and not isinstance(feed, dict):
+        schedule = None  # a pair (J1, J2): the area over J1 + J2
+    nx = check_count("nx", nx, 1)
     x = (np.arange(nx) + 0.5) * length / nx
 
     def on_cells(value, default):
