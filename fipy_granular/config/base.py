@@ -24,7 +24,7 @@ from ..errors import ConfigError, ParameterError, check_count, check_finite, quo
 __all__ = ["LIMITS", "shown", "check_type", "check_all", "name", "suggest",
            "available_memory", "check_memory", "column_sizes", "gb", "size", "Range",
            "LENGTH", "HEIGHT", "SURFACE_LAYER", "SLOPE_CELLS", "ROWS", "INFLUX", "MIN_INFLUX",
-           "FEED3D", "MIN_FEED3D", "DURATION", "check_feed_rates"]
+           "FEED3D", "MIN_FEED3D", "DURATION", "RISE", "check_feed_rates"]
 
 
 #: Caps of the config (checked by the resolvers before anything is allocated).
@@ -149,6 +149,7 @@ FEED3D = Range(0, 1e9, "v d^2", "flow3d")                # each of the cylinder'
 MIN_FEED3D = Range(LIMITS["min_influx"], None, "v d^2", "flow3d",
                    note="the fill would never end")     # Q1 + Q2
 DURATION = Range(0, LIMITS["duration"], "(1/gamma)", "time", low_open=True)
+RISE = Range(0, LIMITS["rise"], "grain sizes", "length", low_open=True)   # run.rise
 
 
 def check_feed_rates(feed, schedule, mixture):

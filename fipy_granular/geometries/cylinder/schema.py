@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from ...config.base import (DURATION, FEED3D, HEIGHT, LENGTH, LIMITS, MIN_FEED3D, ROWS,
-                             SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes,
+from ...config.base import (DURATION, FEED3D, HEIGHT, LENGTH, MIN_FEED3D, ROWS,
+                             RISE, SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes,
                              columns_lead)
 from ...config.floors import floor_points, geometry_floor, geometry_source
 from ...config.flow import (FLOW, cell_state_names, check_flow, check_step_limit,
@@ -105,7 +105,6 @@ def estimate(cfg):
 def resolve(cfg, base_dir=None):
     """Fill the defaults of a cylinder config that depend on other keys, check every value."""
     c, f, r = cfg["cylinder"], cfg["feed"], cfg["run"]
-    lim = LIMITS
     radius_ok = LENGTH.holds(c["radius"])
     given = {k: c[k] is not None for k in ("nr", "nz", "height")}  # named in refusals
     if c["nr"] is None:  # the default follows the radius: 2 rings per grain size
@@ -123,7 +122,7 @@ def resolve(cfg, base_dir=None):
               ("cylinder.initial", c["initial"] in ("empty", "heap"), "must be 'empty' or 'heap'"),
               ("feed.Q1", f["Q1"] is None or FEED3D.holds(f["Q1"]), FEED3D.text()),
               ("feed.Q2", f["Q2"] is None or FEED3D.holds(f["Q2"]), FEED3D.text()),
-              ("run.rise", 0 < r["rise"] <= lim["rise"], f"must lie in (0, {lim['rise']:g}]"),
+              RISE.entry("run.rise", r["rise"]),
               ("run.duration", r["duration"] is None or DURATION.holds(r["duration"]),
                DURATION.text())]
     check_run(cfg, checks)

@@ -8,18 +8,15 @@ import math
 
 import numpy as np
 
-from ...config.base import (FEED3D, LENGTH, LIMITS, MIN_FEED3D, Range, check_memory,
+from ...config.base import (FEED3D, LENGTH, LIMITS, MIN_FEED3D, RISE, check_memory,
                             column_sizes)
 from ...config.run import DEFAULT_RISE
 from ...errors import ParameterError, check_positive, quote
 from ...numerics.state import fill_height, heap_line
 from ...physics.mixture import Mixture
 
-__all__ = ["default_height", "check_section_memory", "margin", "check_fill", "RISE"]
+__all__ = ["default_height", "check_section_memory", "margin", "check_fill"]
 
-#: the range of a rise (grain sizes): the configs' ``run.rise`` rule (> 0, at most
-#: ``LIMITS["rise"]``; geometries/cylinder/schema.py), for :func:`check_fill`
-RISE = Range(0, LIMITS["rise"], "grain sizes", "length", low_open=True)
 
 
 def check_fill(mixture, radius, rise, feed, spout_radius=None):

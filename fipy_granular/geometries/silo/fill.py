@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from ...config.base import (LENGTH, LIMITS, Range, check_feed_rates, check_memory, column_sizes,
+from ...config.base import (LENGTH, RISE, check_feed_rates, check_memory, column_sizes,
                             columns_lead)
 from ...config.run import DEFAULT_RISE
 from ...errors import ParameterError, check_count, quote
@@ -12,11 +12,8 @@ from ...numerics.state import area_to_heap, fill_height, heap_line
 from ...physics.feed import as_schedule
 from ...physics.mixture import Mixture
 
-__all__ = ["fill_duration", "default_height", "check_deposit_memory", "RISE"]
+__all__ = ["fill_duration", "default_height", "check_deposit_memory"]
 
-#: the range of a rise (grain sizes): the configs' ``run.rise`` rule (> 0, at most
-#: ``LIMITS["rise"]``; geometries/silo/schema.py), for :func:`fill_duration`
-RISE = Range(0, LIMITS["rise"], "grain sizes", "length", low_open=True)
 
 
 def default_height(mixture, length, x, floor, initial, schedule, rise=None):

@@ -15,7 +15,7 @@ rule); :func:`build` the :class:`~.model.Silo`.
 import math
 
 from ...config.base import (DURATION, HEIGHT, INFLUX, LENGTH, LIMITS, MIN_INFLUX, ROWS,
-                             SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes,
+                             RISE, SLOPE_CELLS, SURFACE_LAYER, check_memory, column_sizes,
                              columns_lead)
 from ...config.floors import floor_points, geometry_floor, geometry_source
 from ...config.mixture import MIXTURE, mixture_from_config
@@ -349,8 +349,7 @@ def resolve(cfg, base_dir=None):
               ("silo.surface_renewal", s.get("surface_renewal") in (None,) + RENEWALS,
                "must be 'mixed' or 'stacked'"),
               INFLUX.entry("feed.J1", f["J1"]), INFLUX.entry("feed.J2", f["J2"]),
-              ("run.rise", r["rise"] > 0, "must be > 0"),
-              ("run.rise", r["rise"] <= lim["rise"], f"must be <= {lim['rise']:g} grain sizes"),
+              RISE.entry("run.rise", r["rise"]),
               ("run.output", r["output"] in (None, "vtk", "xdmf"), "must be 'vtk' or 'xdmf'"),
               ("run.precision", r["precision"] in (None, "float64", "float32"),
                "must be 'float64' or 'float32'"),
