@@ -65,7 +65,7 @@ import time
 import numpy as np
 
 from ..._jit import njit
-from ...config.base import FEED3D, HEIGHT, LENGTH, MIN_FEED3D, ROWS, SLOPE_CELLS, SURFACE_LAYER
+from ...config.base import HEIGHT, ROWS, SLOPE_CELLS, SURFACE_LAYER
 from ...errors import ParameterError, check_flag, check_positive, quote
 from ...numerics import rings as ck
 from ...numerics import rings_flow as rf
@@ -77,7 +77,7 @@ from ...numerics.stepping import (BROKEN, FULL, OK, PAUSED, THETA_MAX, check_ref
 from ...physics.flow import flow_law
 from ...physics.mixture import Mixture
 from . import flow as cf
-from .sizes import check_fill, check_section_memory, default_height
+from .sizes import check_feed, check_fill, check_section_memory, check_spout, default_height
 
 __all__ = ["CylindricalSilo", "CylindricalDeposit", "fill_duration_cylindrical"]
 
@@ -332,22 +332,12 @@ class CylindricalSilo(SurfaceOnDeposit):
             raise ParameterError(f"mixture = {quote(mixture)}: must be a fipy_granular.Mixture")
         self.mixture = mixture
         d = mixture.grain_size
-        self.radius = LENGTH.check("radius", radius, mixture)  # the configs' ranges (Range)
-        self.spout_radius = (2.0 * d if spout_radius is None
-                             else check_positive("spout_radius", spout_radius))
-        if self.spout_radius >= self.radius:
-            raise ParameterError(f"spout_radius = {quote(spout_radius)}: must be smaller than "
-                                 f"radius = {self.radius:g}")
+        # the configs' ranges (Range), one rule with fill_duration_cylindrical (.sizes)
+        self.radius, self.spout_radius = check_spout(mixture, radius, spout_radius)
         if feed is None:
             q = math.pi * self.spout_radius * mixture.v * d
             feed = (q, q)
-        try:
-            Q1, Q2 = feed
-        except (TypeError, ValueError):
-            raise ParameterError(f"feed = {quote(feed)}: must be a pair (Q1, Q2)") from None
-        Q1, Q2 = (FEED3D.check(name, val, mixture)  # v d^2 of the mixture; numbers only
-                  for name, val in (("feed Q1", Q1), ("feed Q2", Q2)))
-        MIN_FEED3D.check("feed", Q1 + Q2, mixture, shown=feed, what=f"Q1 + Q2 = {Q1 + Q2:.3g} ")
+        Q1, Q2 = check_feed(mixture, feed)
         self.feed = (Q1, Q2)
         self.nr = SLOPE_CELLS.check("nr", default_cells(self.radius, d) if nr is None else nr)
         self.dr = (self.radius - self.spout_radius) / self.nr

@@ -15,8 +15,36 @@ from ...errors import ParameterError, check_positive, quote
 from ...numerics.state import fill_height, heap_line
 from ...physics.mixture import Mixture
 
-__all__ = ["default_height", "check_section_memory", "margin", "check_fill"]
+__all__ = ["default_height", "check_section_memory", "margin", "check_fill", "check_spout",
+           "check_feed"]
 
+
+
+def check_spout(mixture, radius, spout_radius=None):
+    """``(r_w, r_s)``: the radius in :data:`~fipy_granular.config.base.LENGTH`, the spout
+    (default 2 d) > 0 and inside it; one rule for ``fg.CylindricalSilo`` and
+    :func:`check_fill` (a one-line :class:`ParameterError` naming the argument)."""
+    rw = LENGTH.check("radius", radius, mixture)
+    rs = (2.0 * mixture.grain_size if spout_radius is None
+          else check_positive("spout_radius", spout_radius))
+    if rs >= rw:
+        given = quote(spout_radius) if spout_radius is not None else f"{rs:g} (the default, 2 d)"
+        raise ParameterError(f"spout_radius = {given}: must be smaller than radius = {rw:g}")
+    return rw, rs
+
+
+def check_feed(mixture, feed):
+    """``(Q1, Q2)`` of a cylinder's feed: each in :data:`~fipy_granular.config.base.FEED3D`,
+    their sum in ``MIN_FEED3D`` (the mixture's units; one rule for ``fg.CylindricalSilo``
+    and :func:`check_fill`)."""
+    try:
+        Q1, Q2 = feed
+    except (TypeError, ValueError):
+        raise ParameterError(f"feed = {quote(feed)}: must be a pair (Q1, Q2)") from None
+    Q1, Q2 = (FEED3D.check(name, val, mixture)  # v d^2 of the mixture; numbers only
+              for name, val in (("feed Q1", Q1), ("feed Q2", Q2)))
+    MIN_FEED3D.check("feed", Q1 + Q2, mixture, shown=feed, what=f"Q1 + Q2 = {Q1 + Q2:.3g} ")
+    return Q1, Q2
 
 
 def check_fill(mixture, radius, rise, feed, spout_radius=None):
@@ -29,20 +57,9 @@ def check_fill(mixture, radius, rise, feed, spout_radius=None):
     argument."""
     if not isinstance(mixture, Mixture):
         raise ParameterError(f"mixture = {quote(mixture)}: must be a fipy_granular.Mixture")
-    rw = LENGTH.check("radius", radius, mixture)
-    rs = (2.0 * mixture.grain_size if spout_radius is None
-          else check_positive("spout_radius", spout_radius))
-    if rs >= rw:
-        given = quote(spout_radius) if spout_radius is not None else f"{rs:g} (the default, 2 d)"
-        raise ParameterError(f"spout_radius = {given}: must be smaller than radius = {rw:g}")
+    rw, rs = check_spout(mixture, radius, spout_radius)
     rise = RISE.check("rise", rise, mixture)
-    try:
-        Q1, Q2 = feed
-    except (TypeError, ValueError):
-        raise ParameterError(f"feed = {quote(feed)}: must be a pair (Q1, Q2)") from None
-    Q1, Q2 = (FEED3D.check(name, val, mixture) for name, val in (("feed Q1", Q1),
-                                                                 ("feed Q2", Q2)))
-    MIN_FEED3D.check("feed", Q1 + Q2, mixture, shown=feed, what=f"Q1 + Q2 = {Q1 + Q2:.3g} ")
+    Q1, Q2 = check_feed(mixture, feed)
     return rw, rise, rs, Q1 + Q2
 
 
