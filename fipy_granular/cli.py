@@ -258,19 +258,18 @@ def _cmd_sweep(args):
         raise _BadInput("--workers and --scheduler: the workers of an existing cluster are its own")
     spec = load_sweep(args.sweep)  # checked before anything starts
     import signal
-
-    def terminate(_signum, _frame):  # SIGTERM as Ctrl-C: the summary of what finished is kept
-        raise KeyboardInterrupt
-    try:
-        previous = signal.signal(signal.SIGTERM, terminate)
+    try:  # SIGTERM as Ctrl-C: the summary of what finished is kept
+        previous = signal.signal(signal.SIGTERM, _terminate)
     except ValueError:  # not the main thread
         previous = None
     try:
         ds = sweep(spec, output=args.output, workers=args.workers, scheduler=args.scheduler,
                    progress=not args.quiet)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # no sweep.json: stopped before it began, nothing written
+        began = (Path(args.output) / "sweep.json").is_file()
         print(f"interrupted: finished cases are kept in {args.output} (and its summary); run "
-              "the same command again to complete the others", file=sys.stderr)
+              "the same command again to complete the others" if began else "interrupted "
+              "before the sweep started; nothing was written", file=sys.stderr)
         return 130
     finally:
         if previous is not None:

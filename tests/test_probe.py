@@ -339,7 +339,9 @@ def test_a_sweep_stopped_by_sigterm_keeps_its_summary(tmp_path, monkeypatch, cap
         seen.append("not reached")
     monkeypatch.setattr(sweep_module, "sweep", sweep)
     assert cli.main(["sweep", str(spec), "-o", str(tmp_path / "sw"), "--quiet"]) == 130
-    assert not seen and "summary" in capsys.readouterr().err
+    # the stand-in wrote nothing: the line says so (a real sweep's: 'finished cases are kept')
+    assert not seen and capsys.readouterr().err == ("interrupted before the sweep started; "
+                                                    "nothing was written\n")
     assert signal.getsignal(signal.SIGTERM) == before  # put back
 
 

@@ -92,7 +92,7 @@ def test_a_path_too_long_is_bad_input_in_one_cut_line(argv, capsys, tmp_path, mo
     monkeypatch.chdir(tmp_path)
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("error: ") and err.endswith("file name too long")
+    assert err.startswith("error: ") and "file name too long" in err
     assert len(err) < 200 and "\n" not in err
 
 

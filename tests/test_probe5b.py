@@ -42,8 +42,8 @@ def test_a_run_of_1e_300_over_gamma_finishes_and_measures_no_rise_rate_nonsense(
                        "run": {"duration": 1e-300, "frames": 4, "vtk": False,
                                "pictures": False}}, output=tmp_path / "o", quiet=True)
     assert metrics["steps"] > 0
-    measured = metrics["rise_rate"]["measured"]
-    assert measured is None or math.isfinite(measured)
+    # in 1e-300 / gamma the surface moves by less than its last bit: no rise measured
+    assert metrics["rise_rate"]["measured"] == 0.0
     json.loads((tmp_path / "o" / "metrics.json").read_text())
     # the fit itself: a straight line rising 2 per 1e-300 of time, slope 2e300
     slope, _ = rise_rate([(k * 1e-300, 2.0 * k) for k in range(5)], 4e-300)
@@ -102,3 +102,83 @@ def test_the_cylinder_and_drum_name_an_infinite_estimates_step_key(raw, key):
                                           r"would take inf time steps, more than the limit "
                                           r"of 2e\+09; raise it$"):
         resolve(raw)
+
+
+def test_run_until_a_denormal_time_is_one_frame_not_a_division_by_zero():
+    """``until = 5e-324``: ``until / 20`` underflowed to 0 and frame_times divided by it."""
+    silo = fg.Silo(fg.presets.stratification(), 20.0, nx=20)
+    silo.run(until=5e-324)
+    assert silo.t == 5e-324 and silo.steps >= 1
+
+
+def test_a_name_too_long_is_one_line_for_run_job_and_sweep(tmp_path):
+    """A bare OSError (ENAMETOOLONG) with the whole name before."""
+    long = tmp_path / ("x" * 300)
+    for call in (lambda: fg.run_job({}, output=long),
+                 lambda: fg.sweep({"axes": {"mixture.lam": [4.0]}}, output=long)):
+        with pytest.raises(fg.OutputError, match=r"file name too long \(ENAMETOOLONG\); "
+                                                 r"nothing was written$"):
+            call()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_cylinders_memory_refusal_names_the_configs_key_on_a_tie(monkeypatch):
+    """nr = nz: the API named nz, the config cylinder.nr (one rule now: columns_lead)."""
+    import fipy_granular.config.base as cfgbase
+    monkeypatch.setattr(cfgbase, "available_memory", lambda: 10000)
+    mix = fg.presets.stratification()
+    with pytest.raises(ParameterError, match=r"^nr = 200: 200 x 200 deposit cells"):
+        fg.CylindricalSilo(mix, 100.0, nr=200, nz=200, height=300.0)
+    with pytest.raises(ConfigError, match=r"^cylinder\.nr = 200: 200 x 200 deposit cells"):
+        resolve({"cylinder": {"radius": 100.0, "nr": 200, "nz": 200, "height": 300.0}})
+
+
+def test_a_stacked_renewal_keeps_rows_of_d_over_2_in_the_api(monkeypatch):
+    import fipy_granular.numerics.state as state
+    monkeypatch.setattr(state, "ROW_BUDGET", 50_000)
+    mix = fg.presets.stratification()
+    mixed = fg.Silo(mix, 100.0)
+    stacked = fg.Silo(mix, 100.0, surface_renewal="stacked")
+    assert mixed.ny == 250 and stacked.ny == math.ceil(2 * stacked.height) == 414
+
+
+def test_a_signal_while_connecting_to_a_scheduler_is_a_stop(tmp_path, monkeypatch, capsys):
+    """A Ctrl-C during the connection gave 'cannot connect' and exit 2 (after its timeout),
+    or, once connected, 'finished cases are kept in OUT' for an OUT never made."""
+    import os
+    import signal
+    import dask.distributed
+
+    class Refusing:
+        def __init__(self, *a, **kw):
+            os.kill(os.getpid(), signal.SIGINT)   # the user's Ctrl-C, during the attempt
+            raise OSError("Timed out trying to connect")
+    monkeypatch.setattr(dask.distributed, "Client", Refusing)
+    path = tmp_path / "s.toml"
+    path.write_text('[axes]\n"mixture.lam" = [4.0]\n')
+    assert main(["sweep", str(path), "-o", str(tmp_path / "o"), "--scheduler",
+                 "tcp://127.0.0.1:1"]) == 130
+    assert capsys.readouterr().err == ("interrupted before the sweep started; nothing was "
+                                       "written\n")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_signal_after_the_last_case_is_still_a_stop(tmp_path, monkeypatch, capsys):
+    """A SIGTERM while the summary is written was dropped (exit 0): the flag is looked at
+    once the sweep's driver is done."""
+    import os
+    import signal
+    import fipy_granular.run.sweep as sw
+    real = sw._summary
+
+    def summary(*a, **kw):
+        os.kill(os.getpid(), signal.SIGTERM)
+        return real(*a, **kw)
+    monkeypatch.setattr(sw, "_summary", summary)
+    path = tmp_path / "s.toml"
+    path.write_text('[base]\nsilo = { length = 10.0, nx = 20 }\nrun = { rise = 1.0, frames = 1, '
+                    'pictures = false, vtk = false }\n[axes]\n"mixture.lam" = [4.0]\n')
+    assert main(["sweep", str(path), "-o", str(tmp_path / "o"), "--workers", "1",
+                 "--quiet"]) == 130
+    assert "finished cases are kept in" in capsys.readouterr().err
+    assert (tmp_path / "o" / "summary.csv").is_file()

@@ -94,7 +94,7 @@ def test_coarse_rows_leave_the_dynamics_and_record_the_same_layers():
             assert abs(sp["relative_residual"]) < 1e-12
     a, b = fg.layer_measurement(fine), fg.layer_measurement(coarse)
     assert a["count"] == b["count"] == 5
-    assert abs(a["wavelength"] - b["wavelength"]) < coarse.deposit.dy
+    assert abs(b["wavelength"] / a["wavelength"] - 1) < 0.01   # 0.35% measured (README 0.2%)
     assert b["swing"] < a["swing"]
 
 

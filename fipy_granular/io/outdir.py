@@ -59,6 +59,17 @@ def _marker_temporaries(names):
     return sorted(n for n in names if _OWN_TEMPORARY.fullmatch(n))
 
 
+def state_or_refusal(path):
+    """:func:`directory_state` of an output ``path``, or a one-line :class:`OutputError` where
+    it cannot be read (a name too long, a parent not searchable): what a sweep and a run look
+    at before their :class:`OutputDirectory` (an OSError with the whole name before)."""
+    try:
+        return directory_state(path)
+    except OSError as exc:
+        raise OutputError(f"output {quote(str(path))}: {describe_oserror(exc)}; nothing was "
+                          "written") from None
+
+
 def directory_state(path):
     """``"missing"``, ``"file"``, ``"empty"``, ``"own"`` or ``"foreign"`` (reads only).
 

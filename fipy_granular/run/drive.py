@@ -31,7 +31,7 @@ def run_to(model, until, every=None, write=None, progress=None, on_frame=None):
     elif until == model.t:
         return model
     if every is None:
-        every = until / 20
+        every = until / 20 or until  # until / 20 underflows to 0 for until = 5e-324
     elif _is_bool(every) or not (check_finite("every", every) > 0):
         raise ParameterError(f"every = {quote(every)}: must be > 0")
     every = float(every)

@@ -40,7 +40,7 @@ from ..io.atomic import atomic_write_text, file_mode
 from ..io.names import describe_oserror
 from ..io.checkpoint import save_checkpoint
 from ..io.ledger import claim
-from ..io.outdir import OutputDirectory, directory_state
+from ..io.outdir import OutputDirectory, directory_state, state_or_refusal
 from .controller import Controller
 from .progress import Progress
 from .resume import checkpoint_meta, resume_state
@@ -141,6 +141,7 @@ def run_resolved(cfg, output="silo-output", overwrite=False, resume=False, quiet
     """:func:`run_job` of a config :func:`~fipy_granular.config.api.resolve` has resolved
     (or None with ``resume``), without resolving it again."""
     out = Path(output)
+    state_or_refusal(out)  # a name the file system refuses (too long): one line, first
     given = cfg
     if not resume:
         geometry_of(cfg).check_output(cfg, out)

@@ -369,11 +369,11 @@ def sweep(spec, output="sweep-output", client=None, workers=None, scheduler=None
     # the resolved configs run (path geometries absolute)
     cases = [(values, cfg) for (values, _), cfg in zip(expand_cases(spec), resolved)]
     out = Path(output)
-    from ..io.outdir import OutputDirectory, directory_state
+    from ..io.outdir import OutputDirectory, state_or_refusal
     # a sweep directory is the package's own and locked by this driver for the whole sweep:
     # a re-run continues it (cases finished before are not run again), a second sweep on it
     # is refused
-    mode = "resume" if directory_state(out) == "own" else "new"
+    mode = "resume" if state_or_refusal(out) == "own" else "new"
     OutputDirectory(out, mode, kind="sweep").check()  # refused before a scheduler is tried
     own_client = None
     if client is None and scheduler is not None:  # before the directory: nothing written
@@ -391,7 +391,10 @@ def _run_sweep(spec, cases, resolved, ids, out, client, workers, progress):
     from ..io.atomic import atomic_write_text
     atomic_write_text(out / "sweep.json", json.dumps(spec, indent=2, default=str))
     with StopFlag() as stop:
-        return _run_cases(cases, resolved, ids, out, client, workers, progress, stop, spec)
+        ds = _run_cases(cases, resolved, ids, out, client, workers, progress, stop, spec)
+    if stop.signum is not None:  # asked after the last case, while the summary was written
+        raise KeyboardInterrupt
+    return ds
 
 
 def _run_cases(cases, resolved, ids, out, client, workers, progress, stop, spec):
@@ -401,7 +404,7 @@ def _run_cases(cases, resolved, ids, out, client, workers, progress, stop, spec)
     import importlib
     for name in ("pandas", "xarray", "scipy.io"):  # scipy.io: xarray's netCDF engine
         importlib.import_module(name)
-    own_cluster = own_client = None
+    own_cluster = own_client = quiet_level = None
     results = [None] * len(cases)
     bar = CaseProgress(len(cases), enabled=progress)
     futures = {}
@@ -438,7 +441,7 @@ def _run_cases(cases, resolved, ids, out, client, workers, progress, stop, spec)
         for fut in futures:
             fut.cancel()
         if own_cluster is not None:
-            kill_workers(own_cluster)
+            quiet_level = kill_workers(own_cluster)
         raise
     finally:
         bar.close()
@@ -450,4 +453,7 @@ def _run_cases(cases, resolved, ids, out, client, workers, progress, stop, spec)
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+        if quiet_level is not None:
+            import logging
+            logging.getLogger("distributed.nanny").setLevel(quiet_level)
     return ds

@@ -34,6 +34,8 @@ def connect(scheduler, timeout=5):
         try:
             client = Client(scheduler, timeout=timeout)
         except Exception as exc:  # noqa: BLE001 - any failure to connect is one line
+            if stop.signum is not None:  # asked to stop meanwhile: a stop, not an error
+                raise KeyboardInterrupt from None
             text = " ".join(str(exc).split()) or type(exc).__name__
             raise ParameterError(f"scheduler = {quote(scheduler)}: cannot connect "
                                  f"({text[:200]})") from None
@@ -69,15 +71,16 @@ class StopFlag:
 
     def __exit__(self, *exc):
         import signal
-        for sig, handler in self.previous.items():
-            signal.signal(sig, handler)
+        for sig, handler in self.previous.items():  # None: set outside Python, the default
+            signal.signal(sig, signal.SIG_DFL if handler is None else handler)
         return False
 
 
 def kill_workers(cluster):
     """End this driver's own worker processes at once: a worker busy in a case cannot answer
     a graceful close, which then waits 4 s before killing it (distributed's Nanny.kill).  The
-    case killed keeps its last checkpoint; a re-run resumes it."""
+    case killed keeps its last checkpoint; a re-run resumes it.  Returns the level the
+    ``distributed.nanny`` log had (quietened meanwhile), for the caller to put back."""
     import logging
     import signal
     try:  # a nanny whose worker dies "closing gracefully" closes, not restarts it
@@ -85,7 +88,9 @@ def kill_workers(cluster):
         gracefully = Status.closing_gracefully
     except (ImportError, AttributeError):
         gracefully = None
-    logging.getLogger("distributed.nanny").setLevel(logging.ERROR)  # no "Restarting worker"
+    log = logging.getLogger("distributed.nanny")
+    level = log.level
+    log.setLevel(logging.ERROR)  # no "Restarting worker" (put back by the sweep's close)
     for nanny in list(getattr(cluster, "workers", {}).values()):
         pid = getattr(getattr(getattr(nanny, "process", None), "process", None), "pid", None)
         if pid:
@@ -95,6 +100,7 @@ def kill_workers(cluster):
                 os.kill(pid, signal.SIGKILL)
             except (ProcessLookupError, PermissionError):
                 pass
+    return level
 
 
 class CaseProgress:

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ...config.base import (FEED3D, LENGTH, LIMITS, MIN_FEED3D, RISE, check_memory,
-                            column_sizes)
+                            column_sizes, columns_lead)
 from ...config.run import DEFAULT_RISE
 from ...errors import ParameterError, check_positive, quote
 from ...numerics.state import fill_height, heap_line
@@ -97,8 +97,9 @@ def default_height(mixture, radius, spout_radius, r, area, floor, initial, feed,
 def check_section_memory(silo, given):
     """Refuse a section of ``silo.nr x silo.nz`` cells that does not fit in the memory
     (:func:`~fipy_granular.config.base.check_memory`), naming ``nr`` or ``nz`` where given
-    (``given``: the constructor's arguments), else ``height`` or ``radius``."""
-    order = ("nr", "radius") if silo.nr > silo.nz else ("nz", "height", "radius")
+    (``given``: the constructor's arguments), else ``height`` or ``radius``: the direction
+    with more cells (:func:`~fipy_granular.config.base.columns_lead`, the configs' rule)."""
+    order = ("nr", "radius") if columns_lead(silo.nr, silo.nz) else ("nz", "height", "radius")
     name = next(k for k in order if given[k] is not None)
     check_memory(column_sizes(silo.nr, silo.nz, 0, False)["memory_bytes"], name, given[name],
                  f"{silo.nr} x {silo.nz} deposit cells")
