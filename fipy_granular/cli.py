@@ -12,6 +12,8 @@ import os
 import sys
 from pathlib import Path
 
+from .run.signals import exit_interrupted, signals_ignored
+
 __all__ = ["main"]
 
 
@@ -132,19 +134,9 @@ def _cmd_run(args):
     except KeyboardInterrupt:  # outside the stepping: while loading, or writing the results
         print(_stopped_early(output, f"fipy-granular run --resume {output}"), file=sys.stderr)
         return 130
-    import signal
-    # the run is complete: a Ctrl-C while it is reported is moot (the handler is put back:
-    # an ignored SIGINT would be inherited by every process started later)
-    try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread: signals are not this thread's to change
-        previous = None
-    try:
+    with signals_ignored():  # the run is complete: a Ctrl-C while it is reported is moot
         if not args.quiet:
             _report_done(output, result)
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
     return 0
 
 
@@ -276,11 +268,12 @@ def _cmd_sweep(args):
             signal.signal(signal.SIGTERM, previous)
     status = [str(s) for s in ds["status"].values.ravel()]
     failed = status.count("failed")
-    if not args.quiet:
-        before = [str(s) for s in ds["finished"].values.ravel()].count("before")
-        print(f"{len(status)} cases: {status.count('done')} done ({before} finished before, "
-              f"not run again), {failed} failed; summary in {args.output}/summary.csv and "
-              "summary.nc")
+    with signals_ignored():  # the sweep is done: its report is not cut short
+        if not args.quiet:
+            before = [str(s) for s in ds["finished"].values.ravel()].count("before")
+            print(f"{len(status)} cases: {status.count('done')} done ({before} finished "
+                  f"before, not run again), {failed} failed; summary in {args.output}/"
+                  "summary.csv and summary.nc")
     return 1 if failed else 0
 
 
@@ -398,28 +391,13 @@ def _terminate(signum, frame):
 
 def shell_main():
     """The ``fipy-granular`` command (and ``python -m fipy_granular``): :func:`main`, and an
-    interrupted command exits at once (:func:`_exit_interrupted`)."""
+    interrupted command exits at once (:func:`~fipy_granular.run.signals.exit_interrupted`)."""
     status = main()
     if status == 130:
-        _exit_interrupted(status)
+        exit_interrupted(status)
+    if "distributed" in sys.modules:  # a sweep's Dask closes at exit: a late signal is moot
+        signals_ignored().pop_all()  # (left ignored: the process is ending)
     return status
-
-
-def _exit_interrupted(status):
-    """Exit an interrupted command now: its checkpoint is written and synced, its one line
-    printed; what is left is the interpreter's teardown (numba's and llvmlite's, about 0.3 s,
-    a second on a loaded machine), which a stop asked to end within a second does not wait
-    for.  The output streams are flushed first.  Not where Dask is loaded (a sweep: its
-    clusters close at exit), and only for the command itself (:func:`shell_main`), never
-    for a caller of :func:`main` (tests, scripts)."""
-    if "distributed" in sys.modules or "dask" in sys.modules:
-        return
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):
-            pass
-    os._exit(status)
 
 
 def _unraisable(info):

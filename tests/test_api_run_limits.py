@@ -22,7 +22,7 @@ def test_until_past_the_duration_limit_is_refused(kind):
     model = BUILD[kind]()
     limit = LIMITS["duration"] / MIX.gamma          # 5e9 in the model's time
     with pytest.raises(fg.ParameterError, match=r"^until = .*: the time from t = 0 must lie "
-                       r"in \(0, 5e\+09\], i\.e\. \(0, 1e\+10\] 1/gamma"):
+                       r"in \[5e-301, 5e\+09\], i\.e\. \[1e-300, 1e\+10\] 1/gamma"):
         model.run(until=limit * 1.01)
     assert model.t == 0.0 and model.steps == 0
 

@@ -63,7 +63,7 @@ def test_run_until_the_current_time_is_refused_as_a_duration_of_zero(build):
     """``run(until=0.0)`` at t = 0 raised ZeroDivisionError in frame_times; the configs
     refuse ``run.duration = 0``."""
     with pytest.raises(ParameterError, match=r"^until = 0\.0: the time from t = 0 must lie "
-                                             r"in \(0, 1e\+10\]"):
+                                             r"in \[1e-300, 1e\+10\]"):
         build().run(until=0.0)
 
 
@@ -104,11 +104,17 @@ def test_the_cylinder_and_drum_name_an_infinite_estimates_step_key(raw, key):
         resolve(raw)
 
 
-def test_run_until_a_denormal_time_is_one_frame_not_a_division_by_zero():
-    """``until = 5e-324``: ``until / 20`` underflowed to 0 and frame_times divided by it."""
+def test_a_denormal_time_is_refused_and_1e_300_runs(tmp_path):
+    """``until = 5e-324`` divided by zero (frame_times, then the compiled loop), and so did
+    ``run.duration = 5e-324``: both refused now; 1e-300 runs."""
     silo = fg.Silo(fg.presets.stratification(), 20.0, nx=20)
-    silo.run(until=5e-324)
-    assert silo.t == 5e-324 and silo.steps >= 1
+    with pytest.raises(ParameterError, match=r"^until = 5e-324: the time from t = 0 must lie "
+                                             r"in \[1e-300, 1e\+10\]"):
+        silo.run(until=5e-324)
+    with pytest.raises(ConfigError, match=r"^run\.duration = 5e-324: must lie in \[1e-300, "):
+        resolve({"run": {"duration": 5e-324}})
+    silo.run(until=1e-300)
+    assert silo.t == 1e-300 and silo.steps >= 1
 
 
 def test_a_name_too_long_is_one_line_for_run_job_and_sweep(tmp_path):
@@ -182,3 +188,35 @@ def test_a_signal_after_the_last_case_is_still_a_stop(tmp_path, monkeypatch, cap
                  "--quiet"]) == 130
     assert "finished cases are kept in" in capsys.readouterr().err
     assert (tmp_path / "o" / "summary.csv").is_file()
+
+
+def test_fill_duration_has_the_configs_cell_range():
+    """``nx = 1e9`` filled the memory (24 GB, the OOM killer) in the re-probe."""
+    mix = fg.presets.stratification()
+    with pytest.raises(ParameterError, match=r"^nx = 1000000000: must lie in \[3, "):
+        fg.fill_duration(mix, 40.0, 6.0, (0.4, 0.4), nx=1e9)
+    assert fg.fill_duration(mix, 40.0, 6.0, (0.4, 0.4), nx=1000) == fg.fill_duration(
+        mix, 40.0, 6.0, (0.4, 0.4))
+
+
+@pytest.mark.parametrize("output", [0, True, b"x", "", 3.5])
+def test_run_output_must_be_a_path(output):
+    """``output=0`` was a TypeError; ``output=""`` the current directory."""
+    silo = fg.Silo(fg.presets.stratification(), 20.0, nx=20)
+    with pytest.raises(ParameterError, match=r"^output = .*: must be a directory's path"):
+        silo.run(until=1.0, output=output)
+    assert silo.steps == 0
+
+
+def test_finished_work_is_reported_with_signals_ignored_and_they_are_put_back():
+    """A SIGINT or SIGTERM while a finished sweep (or run) is reported, or while Dask closes
+    at exit, killed the process (-2, -15) or printed a traceback in the re-probe."""
+    import signal
+    from fipy_granular.run.signals import signals_ignored
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    with signals_ignored():
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
+        import os
+        os.kill(os.getpid(), signal.SIGTERM)          # ignored: the test goes on
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before

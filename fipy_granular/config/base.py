@@ -148,7 +148,9 @@ MIN_INFLUX = Range(LIMITS["min_influx"], None, "v d", "flow2d",
 FEED3D = Range(0, 1e9, "v d^2", "flow3d")                # each of the cylinder's Q1, Q2
 MIN_FEED3D = Range(LIMITS["min_influx"], None, "v d^2", "flow3d",
                    note="the fill would never end")     # Q1 + Q2
-DURATION = Range(0, LIMITS["duration"], "(1/gamma)", "time", low_open=True)
+#: run.duration (and a model's run(until) from its time): from 1e-300 / gamma, below which
+#: the step arithmetic underflows (5e-324 divided by zero in the compiled loop)
+DURATION = Range(1e-300, LIMITS["duration"], "(1/gamma)", "time")
 RISE = Range(0, LIMITS["rise"], "grain sizes", "length", low_open=True)   # run.rise
 
 

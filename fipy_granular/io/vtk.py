@@ -403,8 +403,12 @@ def series_for(writers, output, overwrite=False):
     The directory is marked and its lock is held while the model keeps the
     series (a CLI run or another model is refused there meanwhile).
     """
-    from ..errors import check_flag
+    import os
+    from ..errors import ParameterError, check_flag, quote
     overwrite = check_flag("overwrite", overwrite)  # "no" replaced an earlier run
+    if not isinstance(output, (str, os.PathLike)) or str(output) == "":
+        raise ParameterError(f"output = {quote(output)}: must be a directory's path (a "
+                             "str or a pathlib.Path, not empty)")
     key = str(Path(output).resolve())
     if key not in writers:
         from ..errors import OutputError

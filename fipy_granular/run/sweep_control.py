@@ -29,14 +29,25 @@ def connect(scheduler, timeout=5):
     """A ``dask.distributed.Client`` of the scheduler at ``scheduler``, or a one-line
     ParameterError naming it (a bad address, none listening: ``timeout`` seconds); signals
     meanwhile are a flag, raised as KeyboardInterrupt once the attempt is over."""
+    import time
     from dask.distributed import Client
     with StopFlag() as stop:
-        try:
-            client = Client(scheduler, timeout=timeout)
-        except Exception as exc:  # noqa: BLE001 - any failure to connect is one line
-            if stop.signum is not None:  # asked to stop meanwhile: a stop, not an error
-                raise KeyboardInterrupt from None
-            text = " ".join(str(exc).split()) or type(exc).__name__
+        end = time.monotonic() + timeout
+        while True:  # attempts of a second each: a stop is honoured between them
+            try:
+                client = Client(scheduler, timeout=1)
+                break
+            except (OSError, TimeoutError) as exc:  # none listening (yet)
+                if stop.signum is not None:
+                    raise KeyboardInterrupt from None
+                if time.monotonic() < end:
+                    continue
+                error = exc
+            except Exception as exc:  # noqa: BLE001 - a bad address: at once, one line
+                if stop.signum is not None:
+                    raise KeyboardInterrupt from None
+                error = exc
+            text = " ".join(str(error).split()) or type(error).__name__
             raise ParameterError(f"scheduler = {quote(scheduler)}: cannot connect "
                                  f"({text[:200]})") from None
         if stop.signum is not None:

@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 
-from ...config.base import (LENGTH, RISE, check_feed_rates, check_memory, column_sizes,
+from ...config.base import (LENGTH, RISE, SLOPE_CELLS, check_feed_rates, check_memory, column_sizes,
                             columns_lead)
 from ...config.run import DEFAULT_RISE
-from ...errors import ParameterError, check_count, quote
+from ...errors import ParameterError, quote
 from ...numerics.state import area_to_heap, fill_height, heap_line
 from ...physics.feed import as_schedule
 from ...physics.mixture import Mixture
@@ -77,7 +77,7 @@ def fill_duration(mixture, length, rise, feed, floor=None, initial=None, nx=1000
     J = sum(float(j) for j in schedule.mean())
     if not hasattr(feed, "time_to_pour") and not isinstance(feed, dict):
         schedule = None  # a pair (J1, J2): the area over J1 + J2
-    nx = check_count("nx", nx, 1)
+    nx = SLOPE_CELLS.check("nx", nx)  # the configs' silo.nx range (10**9 filled the memory)
     x = (np.arange(nx) + 0.5) * length / nx
 
     def on_cells(value, default):
