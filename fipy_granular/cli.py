@@ -209,6 +209,9 @@ def _check_target(name, path, overwrite):
         raise _BadInput(f"{where}: not a regular file (a device, pipe or socket)")
     if os.path.lexists(path) and not overwrite:
         raise _BadInput(f"{where}: exists; give --overwrite to replace it")
+    parent = Path(path).resolve().parent
+    if not parent.is_dir():  # a write error ("the previous file is kept") said otherwise
+        raise _BadInput(f"{where}: the directory {str(parent)!r} does not exist")
 
 
 def _cmd_init(args):
@@ -313,10 +316,7 @@ def _cmd_steady(args):
         raise _BadInput(f"--length = {args.length!r}: {LENGTH.text()}")
     length = args.length * mix.grain_size
     if args.plot is not None:
-        _check_target("--plot", args.plot, args.overwrite)
-        parent = Path(args.plot).resolve().parent
-        if not parent.is_dir():
-            raise _BadInput(f"--plot = {args.plot!r}: the directory {str(parent)!r} does not exist")
+        _check_target("--plot", args.plot, args.overwrite)  # its directory exists too
         if Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg", ".jpg", ".jpeg"):
             raise _BadInput(f"--plot = {args.plot!r}: give a picture file (.png, .pdf, .svg, "
                             ".jpg)")
@@ -423,9 +423,10 @@ def _main(argv):
                          SimulationError, WriteError)
     try:
         args = _parser().parse_args(argv)
-        for name in ("output", "resume"):  # every command's -o (run's --resume DIR too)
+        for name in ("output", "resume", "directory"):  # every -o, --resume DIR, info/redraw
             if getattr(args, name, None) == "":
-                raise _BadInput(f"--{name} = '': empty; give a directory")
+                raise _BadInput(f"{'--' * (name != 'directory')}{name} = '': empty; give a "
+                                "directory")
         command = {"run": _cmd_run, "init": _cmd_init, "presets": _cmd_presets,
                    "info": _cmd_info, "steady": _cmd_steady, "sweep": _cmd_sweep,
                    "redraw": _cmd_redraw,

@@ -220,3 +220,20 @@ def test_finished_work_is_reported_with_signals_ignored_and_they_are_put_back():
         import os
         os.kill(os.getpid(), signal.SIGTERM)          # ignored: the test goes on
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
+@pytest.mark.parametrize("argv,line", [
+    (["info", ""], "error: directory = '': empty; give a directory"),
+    (["redraw", ""], "error: directory = '': empty; give a directory"),
+    (["init", "nodir/x.toml"], "error: file = 'nodir/x.toml': the directory '{tmp}/nodir' does "
+                               "not exist"),
+    (["steady", "--plot", "nodir/p.png"], "error: --plot = 'nodir/p.png': the directory "
+                                          "'{tmp}/nodir' does not exist")])
+def test_empty_directories_and_missing_parents_are_one_line(argv, line, tmp_path, monkeypatch,
+                                                            capsys):
+    """``info ""`` read "." and ``init nodir/x.toml`` said 'the previous file is kept' (exit
+    1) in the re-probe."""
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    assert capsys.readouterr().err == line.format(tmp=tmp_path) + "\n"
+    assert list(tmp_path.iterdir()) == []
