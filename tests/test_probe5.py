@@ -182,16 +182,23 @@ def test_fill_duration_checks_what_the_silo_and_the_configs_check(length, rise, 
     """``fg.fill_duration(mix, 100.0, -50.0, (0.5, 0.5))`` returned -951; a feed (inf, 1) 0.0;
     a length 1e300 inf; ('a', 1) a raw ValueError."""
     mix = fg.presets.case_b()
+    _one_refusal(lambda: fg.fill_duration(mix, length, rise, feed), words,
+                 lambda: fg.Silo(mix, length, nx=10, ny=10, height=10.0, feed=feed))
+
+
+def _one_refusal(call, words, constructor):
+    """``call()`` refused in one line holding ``words``; the same line from ``constructor()``
+    unless the refusal is of the rise (which a constructor does not take)."""
     with pytest.raises(ParameterError) as info:
-        fg.fill_duration(mix, length, rise, feed)
+        call()
     text = str(info.value)
     assert "\n" not in text
     for word in words:
         assert word in text, (word, text)
     if not words[0].startswith("rise"):  # the same verdict as the constructor's
-        with pytest.raises(ParameterError) as silo:
-            fg.Silo(mix, length, nx=10, ny=10, height=10.0, feed=feed)
-        assert str(silo.value) == text
+        with pytest.raises(ParameterError) as built:
+            constructor()
+        assert str(built.value) == text
 
 
 def test_fill_duration_ranges_are_in_grain_sizes_of_the_mixture():
@@ -255,17 +262,10 @@ def test_fill_duration_rejects_a_non_mixture_and_no_cells():
 def test_fill_duration_cylindrical_checks_what_the_cylinder_checks(radius, rise, feed, spout,
                                                                    words):
     mix = fg.presets.case_b()
-    with pytest.raises(ParameterError) as info:
-        fg.fill_duration_cylindrical(mix, radius, rise, feed, spout_radius=spout)
-    text = str(info.value)
-    assert "\n" not in text
-    for word in words:
-        assert word in text, (word, text)
-    if not words[0].startswith("rise"):  # the same verdict as the constructor's
-        with pytest.raises(ParameterError) as silo:
-            fg.CylindricalSilo(mix, radius, nr=10, nz=10, height=10.0, feed=feed,
-                               spout_radius=spout)
-        assert str(silo.value) == text
+    _one_refusal(lambda: fg.fill_duration_cylindrical(mix, radius, rise, feed,
+                                                      spout_radius=spout), words,
+                 lambda: fg.CylindricalSilo(mix, radius, nr=10, nz=10, height=10.0, feed=feed,
+                                            spout_radius=spout))
 
 
 def test_fill_duration_cylindrical_of_valid_input_is_its_closed_form():
